@@ -1,0 +1,116 @@
+"""The ``highlap`` command line: one subcommand per stage, and ``run`` for all.
+
+Every subcommand takes ``--json`` and then prints exactly one JSON document on
+stdout; logs and progress go to stderr. Exit status: 0 success, 1 a model or run
+failure (with located diagnostics), 2 bad usage.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import traceback
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from highlap_mde import __version__
+from highlap_mde.errors import Diagnostic, HighlapError
+
+__all__ = ["main", "Outcome", "COMMANDS"]
+
+
+@dataclass
+class Outcome:
+    """What a command returns: its JSON document, its human text, its exit code."""
+
+    document: dict[str, Any]
+    text: str = ""
+    code: int = 0
+    diagnostics: list[Diagnostic] = field(default_factory=list)
+
+
+class Log:
+    """Progress and messages on stderr (never on stdout, which belongs to ``--json``)."""
+
+    def __init__(self, quiet: bool = False) -> None:
+        self.quiet = quiet
+
+    def __call__(self, message: str) -> None:
+        if not self.quiet:
+            print(message, file=sys.stderr, flush=True)
+
+
+Command = tuple[str, str, Callable[[argparse.ArgumentParser], None], Callable[[argparse.Namespace, Log], Outcome]]
+
+
+def _commands() -> list[Command]:
+    from highlap_mde.commands import classify, decompose, generate, plan, run, simulate, validate
+
+    return [m.COMMAND for m in (validate, plan, classify, decompose, generate, simulate, run)]
+
+
+COMMANDS = _commands
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> Any:  # bad usage: exit 2 with the usage line
+        self.print_usage(sys.stderr)
+        print(f"{self.prog}: error: {message}", file=sys.stderr)
+        raise SystemExit(2)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="highlap",
+        description="From an assembly model to force-controlled robot programs (HighLAP). "
+        "Each stage reads the previous stage's file; 'run' does all stages.",
+    )
+    parser.add_argument("--version", action="version", version=f"highlap-mde {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    for name, help_text, add_arguments, _ in _commands():
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        p.add_argument("--json", action="store_true", help="print one JSON document on stdout")
+        p.add_argument("--debug", action="store_true", help="show a Python traceback on internal errors")
+        add_arguments(p)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not args.command:
+        parser.print_help(sys.stderr)
+        return 2
+    handler = {name: run for name, _, _, run in _commands()}[args.command]
+    log = Log()
+    try:
+        outcome = handler(args, log)
+    except HighlapError as exc:
+        diagnostics = exc.as_diagnostics()
+        outcome = Outcome(
+            {"ok": False, "error": exc.message, "diagnostics": [d.as_dict() for d in diagnostics]},
+            "\n".join(str(d) for d in diagnostics),
+            1,
+        )
+    except KeyboardInterrupt:
+        print("highlap: interrupted", file=sys.stderr)
+        return 1
+    except Exception as exc:  # an internal error: say so in one line, no traceback by default
+        if getattr(args, "debug", False):
+            traceback.print_exc()
+        message = f"internal error: {type(exc).__name__}: {exc} (rerun with --debug for the traceback)"
+        outcome = Outcome({"ok": False, "error": message, "diagnostics": []}, f"highlap: {message}", 1)
+    if args.json:
+        print(json.dumps(outcome.document, indent=2, sort_keys=False))
+        if outcome.text and outcome.code:
+            print(outcome.text, file=sys.stderr)
+    elif outcome.text:
+        stream = sys.stdout if outcome.code == 0 else sys.stderr
+        print(outcome.text, file=stream)
+    return outcome.code
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

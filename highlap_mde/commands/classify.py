@@ -1,0 +1,23 @@
+"""``highlap classify``: classify the hyperarcs of a plan into robot tasks (Fig. 5, Table I)."""
+
+from __future__ import annotations
+
+import argparse
+
+from highlap_mde.cli import Log, Outcome
+from highlap_mde.commands._common import not_built
+
+NAME = "classify"
+HELP = "classify the hyperarcs of a plan into robot tasks (Fig. 5, Table I)"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("model", metavar="MODEL", help="the input model file")
+    parser.add_argument("-o", "--output", metavar="DIR", help="the output folder")
+
+
+def run(args: argparse.Namespace, log: Log) -> Outcome:
+    return not_built(NAME)
+
+
+COMMAND = (NAME, HELP, add_arguments, run)

@@ -1,0 +1,461 @@
+"""Reading and writing models as XMI that Eclipse EMF opens as it is.
+
+One :class:`ModelSet` (a pyecore ResourceSet with the metamodel registered)
+holds every model of one run, so that cross-document references (a plan refers
+into its assembly) resolve. Saving is our own canonical serializer:
+
+* features in metamodel order, defaults omitted, many-valued attributes as one
+  space-separated attribute (EMF reads both that and child elements);
+* ``xmi:id`` on every named or referenced element, derived from names
+  (``Sideplate1.Hole1``) and kept as loaded afterwards, so that references stay
+  stable when a user reorders elements in Eclipse;
+* cross-document references as relative ``href``s;
+* ``xsi:schemaLocation`` with the relative path to the ``.ecore`` file, as
+  Eclipse's "Create Dynamic Instance" writes it, so the reflective editor opens
+  the file with no plugin installed;
+* atomic writes (a temporary file renamed over the target): an interrupted save
+  leaves the previous file intact, and saving twice gives identical bytes.
+
+Every loaded element remembers the line where its XMI element starts
+(:func:`location`), so that later stages can report ``file:line`` too.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import tempfile
+from functools import lru_cache
+from pathlib import Path
+from typing import Any, Iterable, Iterator
+
+from lxml import etree
+from pyecore.ecore import EEnum, EObject, EProxy
+from pyecore.resources import URI, ResourceSet
+
+from highlap_mde.errors import Diagnostic, ModelError, ValidationError
+from highlap_mde.model.metamodel import Metamodel, ecore_file, metamodel
+
+__all__ = [
+    "ModelSet",
+    "load",
+    "save",
+    "serialize",
+    "location",
+    "model_path",
+    "write_atomic",
+    "same_class",
+    "XMI_NS",
+    "XSI_NS",
+]
+
+XMI_NS = "http://www.omg.org/XMI"
+XSI_NS = "http://www.w3.org/2001/XMLSchema-instance"
+
+_ID_ATTRS = ("name", "label")
+_SAFE_ID = re.compile(r"[^A-Za-z0-9_.\-]+")
+
+
+class ModelSet:
+    """A resource set for the models of one run, with the metamodel registered."""
+
+    def __init__(self, mm: Metamodel | None = None) -> None:
+        self.mm = mm or metamodel()
+        self.rset = self.mm.register(ResourceSet())
+
+    def load(self, path: str | os.PathLike[str], expected: str | None = None) -> Any:
+        """Load the model in ``path`` and return its root element.
+
+        ``expected`` is the qualified root class (``"assembly.Assembly"``).
+        Structural problems raise :class:`ValidationError` with located
+        diagnostics; a file that is not well-formed XML raises one naming the line.
+        """
+        file = Path(path)
+        shown = str(path)
+        tree = _parse_xml(file, shown)
+        from highlap_mde.model.structure import check_structure
+
+        diagnostics = check_structure(tree, shown, self.mm, expected)
+        errors = [d for d in diagnostics if d.severity == "error"]
+        if errors:
+            raise ValidationError(f"{shown}: {len(errors)} error(s)", shown, errors[0].line,
+                                  diagnostics=diagnostics)
+        uri = URI(str(file.resolve()))
+        existing = self.rset.resources.get(uri.normalize())
+        if existing is not None and existing.contents:
+            return existing.contents[0]
+        try:
+            resource = self.rset.get_resource(uri)
+        except Exception as exc:  # pyecore raises bare exceptions: locate and wrap them
+            raise ModelError(f"cannot load the model: {exc}", shown) from exc
+        root = resource.contents[0]
+        _attach_lines(resource, tree.getroot(), shown)
+        unresolved = list(_unresolved(root))
+        if unresolved:
+            diags = [Diagnostic(shown, *location(obj)[1:], "error",
+                                f"reference '{feat}' to '{target}' cannot be resolved")
+                     for obj, feat, target in unresolved]
+            diags = [Diagnostic(d.file, d.line, d.severity, d.message, d.path) for d in diags]
+            raise ValidationError(f"{shown}: unresolved references", shown, diags[0].line,
+                                  diagnostics=diags)
+        return root
+
+    def save(self, root: Any, path: str | os.PathLike[str]) -> Path:
+        """Save ``root`` (and only it) to ``path``; return the path written."""
+        target = Path(path).resolve()
+        resource = root.eResource
+        uri = URI(str(target))
+        if resource is None:
+            resource = self.rset.create_resource(uri)
+            resource.append(root)
+        elif Path(resource.uri.plain).resolve() != target:
+            del self.rset.resources[resource.uri.normalize()]
+            resource.uri = uri
+            self.rset.resources[uri.normalize()] = resource
+        data = serialize(root, target)
+        write_atomic(target, data)
+        return target
+
+
+def load(path: str | os.PathLike[str], expected: str | None = None) -> Any:
+    """Load one model file in a fresh :class:`ModelSet`."""
+    return ModelSet().load(path, expected)
+
+
+def save(root: Any, path: str | os.PathLike[str]) -> Path:
+    """Save ``root`` to ``path`` (its resource set is kept, or a new one made)."""
+    rset = root.eResource.resource_set if root.eResource is not None else None
+    ms = ModelSet()
+    if rset is not None:
+        ms.rset = rset
+    return ms.save(root, path)
+
+
+def write_atomic(target: Path, data: bytes) -> None:
+    """Write ``data`` to ``target`` through a temporary file in the same folder."""
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    try:
+        with os.fdopen(fd, "wb") as out:
+            out.write(data)
+        os.replace(tmp, target)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+# --------------------------------------------------------------------------- reading
+
+
+def _parse_xml(file: Path, shown: str) -> Any:
+    try:
+        data = file.read_bytes()
+    except OSError as exc:
+        raise ModelError(f"cannot read the model: {exc.strerror}", shown) from exc
+    if not data.strip():
+        raise ValidationError("the file is empty", shown, diagnostics=[
+            Diagnostic(shown, 1, "error", "the file is empty; expected an XMI model")])
+    parser = etree.XMLParser(remove_blank_text=False, resolve_entities=False, no_network=True)
+    try:
+        return etree.fromstring(data, parser).getroottree()
+    except etree.XMLSyntaxError as exc:
+        line = exc.lineno or 1
+        msg = exc.msg or str(exc)
+        msg = re.sub(r", line \d+, column \d+$", "", msg)
+        raise ValidationError(f"malformed XML: {msg}", shown, line, diagnostics=[
+            Diagnostic(shown, line, "error", f"malformed XML: {msg}; fix the file or restore it")]) from exc
+
+
+def _containments(obj: EObject) -> Iterator[tuple[Any, list[Any]]]:
+    for feat in obj.eClass.eAllStructuralFeatures():
+        if getattr(feat, "containment", False):
+            value = obj.eGet(feat)
+            if value is None:
+                continue
+            yield feat, (list(value) if feat.many else [value])
+
+
+def _attach_lines(resource: Any, element: Any, shown: str) -> None:
+    """Pair each element with its XMI element (same order) and remember its line."""
+    lines: dict[int, int] = {}
+
+    def walk(obj: EObject, el: Any) -> None:
+        lines[id(obj)] = el.sourceline or 0
+        for feat, children in _containments(obj):
+            els = [c for c in el if isinstance(c.tag, str) and etree.QName(c).localname == feat.name]
+            for child, child_el in zip(children, els):
+                walk(child, child_el)
+
+    walk(resource.contents[0], element)
+    resource.highlap_lines = lines
+    resource.highlap_file = shown
+
+
+def model_path(obj: EObject) -> str:
+    """The element's path in the model, e.g. ``/components[Base]/features[Face1]``."""
+    parts: list[str] = []
+    while obj is not None and obj.eContainer() is not None and isinstance(obj.eContainer(), EObject):
+        feat = obj.eContainmentFeature()
+        key = _key_of(obj)
+        if key is None:
+            if feat.many:
+                key = str(list(obj.eContainer().eGet(feat)).index(obj))
+        parts.append(f"{feat.name}[{key}]" if key is not None else feat.name)
+        obj = obj.eContainer()
+    return "/" + "/".join(reversed(parts))
+
+
+def location(obj: EObject) -> tuple[str, int, str]:
+    """(file, line, model path) of a loaded element; line 0 when unknown."""
+    resource = getattr(obj, "eResource", None)
+    file = getattr(resource, "highlap_file", None) or (resource.uri.plain if resource else "<memory>")
+    line = 0
+    lines = getattr(resource, "highlap_lines", None)
+    if lines:
+        line = lines.get(id(obj), 0)
+    return file, line, model_path(obj)
+
+
+def _unresolved(root: EObject) -> Iterator[tuple[EObject, str, str]]:
+    for obj in _all(root):
+        for feat in obj.eClass.eAllStructuralFeatures():
+            if getattr(feat, "containment", True) or feat.derived:
+                continue
+            if not hasattr(feat, "eOpposite"):
+                continue
+            value = obj.eGet(feat)
+            for target in (list(value) if feat.many else [value]):
+                if isinstance(target, EProxy):
+                    try:
+                        target.force_resolve()
+                    except Exception:
+                        yield obj, feat.name, target._proxy_path
+
+
+def _all(root: EObject) -> Iterator[EObject]:
+    yield root
+    yield from root.eAllContents()
+
+
+# --------------------------------------------------------------------------- writing
+
+
+def _key_of(obj: EObject) -> str | None:
+    """The name-like key of an element: its name or label, ``node50`` for a numbered
+    element, ``Spacer1.Shaft1-fits-Sideplate1.Hole1`` for a spatial relation."""
+    if obj.eClass.name == "SpatialRelation":
+        fp, fq = obj.featureP, obj.featureQ
+        if fp is not None and fq is not None and obj.type is not None:
+            return f"{_qualified(fp)}-{obj.type.name}-{_qualified(fq)}"
+    for attr in _ID_ATTRS:
+        feat = obj.eClass.findEStructuralFeature(attr)
+        if feat is not None and not feat.many:
+            value = obj.eGet(feat)
+            if value:
+                return str(value)
+    feat = obj.eClass.findEStructuralFeature("number")
+    if feat is not None:
+        return f"{obj.eClass.name.lower()}{obj.eGet(feat)}"
+    return None
+
+
+def _qualified(obj: EObject) -> str:
+    names = []
+    while obj is not None and isinstance(obj, EObject) and obj.eContainer() is not None:
+        key = _key_of(obj)
+        if key:
+            names.append(key)
+        obj = obj.eContainer()
+    return ".".join(reversed(names))
+
+
+def same_class(a: Any, b: Any) -> bool:
+    """Whether two EClasses are one (either may be a cross-package proxy)."""
+    if a is b:
+        return True
+    if a is None or b is None:
+        return False
+    return bool(a.name == b.name and a.ePackage.nsURI == b.ePackage.nsURI)
+
+
+@lru_cache(maxsize=1)
+def _referenceable() -> frozenset[tuple[str, str]]:
+    """(nsURI, class name) of every class that a non-containment reference can target."""
+    mm = metamodel()
+    targets: set[tuple[str, str]] = set()
+    classes = [c for p in mm.packages() for c in p.epackage.eClassifiers if hasattr(c, "eAllSuperTypes")]
+    for c in classes:
+        for feat in c.eStructuralFeatures:
+            if hasattr(feat, "containment") and not feat.containment:
+                targets.add((feat.eType.ePackage.nsURI, feat.eType.name))
+    result = set(targets)
+    for c in classes:
+        for sup in c.eAllSuperTypes():
+            if (sup.ePackage.nsURI, sup.name) in targets:
+                result.add((c.ePackage.nsURI, c.name))
+    return frozenset(result)
+
+
+def _assign_ids(root: EObject) -> None:
+    """Give an ``xmi:id`` to every element that a reference can target and has none."""
+    objects = list(_all(root))
+    referenceable = _referenceable()
+    used = {o._internal_id for o in objects if o._internal_id}
+    for obj in objects:
+        if obj._internal_id:
+            continue
+        container = obj.eContainer()
+        key = _key_of(obj)
+        if container is None or not isinstance(container, EObject):
+            base = key or obj.eClass.name
+        else:
+            if (obj.eClass.ePackage.nsURI, obj.eClass.name) not in referenceable:
+                continue
+            if key is None:
+                feat = obj.eContainmentFeature()
+                key = feat.name + (str(list(container.eGet(feat)).index(obj)) if feat.many else "")
+            parent = _nearest_id(container)
+            base = f"{parent}.{key}" if parent and container.eContainer() is not None else key
+        base = _SAFE_ID.sub("_", base).strip("_") or obj.eClass.name
+        candidate, i = base, 2
+        while candidate in used:
+            candidate, i = f"{base}_{i}", i + 1
+        used.add(candidate)
+        obj._internal_id = candidate
+        if obj.eResource is not None:
+            obj.eResource.uuid_dict[candidate] = obj
+
+
+def _nearest_id(obj: EObject | None) -> str:
+    while obj is not None and isinstance(obj, EObject):
+        if obj._internal_id and obj.eContainer() is not None:
+            return str(obj._internal_id)
+        if obj.eContainer() is None:
+            return ""
+        obj = obj.eContainer()
+    return ""
+
+
+def _format(etype: Any, value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        if math.isnan(value):
+            return "NaN"
+        if math.isinf(value):
+            return "Infinity" if value > 0 else "-Infinity"
+        return repr(value + 0.0)  # + 0.0 turns -0.0 into 0.0
+    if isinstance(etype, EEnum):
+        return str(value.name if hasattr(value, "name") else value)
+    return str(value)
+
+
+def _ref_string(obj: EObject, target: EObject, here: Path) -> tuple[str, bool]:
+    """(reference text, is cross-document) for a reference from ``obj`` to ``target``."""
+    if isinstance(target, EProxy):
+        if not target.resolved:
+            return target._proxy_path, True
+        target = target._wrapped
+    own = obj.eResource
+    other = target.eResource
+    frag = target._internal_id or target.eURIFragment()
+    if other is None or other is own or (own is None and target.eRoot() is obj.eRoot()):
+        return frag, False
+    other_path = Path(other.uri.plain).resolve()
+    rel = os.path.relpath(other_path, here.parent).replace(os.sep, "/")
+    return f"{rel}#{frag}", True
+
+
+def serialize(root: EObject, target: Path) -> bytes:
+    """The canonical XMI bytes of ``root`` as it would be saved at ``target``."""
+    _assign_ids(root)
+    mm = metamodel()
+    root_pkg = root.eClass.ePackage
+    nsmap: dict[str | None, str] = {"xmi": XMI_NS, "xsi": XSI_NS}
+    used_packages: dict[str, Any] = {root_pkg.nsPrefix: root_pkg}
+
+    def qn(obj: EObject) -> str:
+        pkg = obj.eClass.ePackage
+        used_packages[pkg.nsPrefix] = pkg
+        return f"{pkg.nsPrefix}:{obj.eClass.name}"
+
+    def build(obj: EObject, tag: Any, declared: Any) -> Any:
+        el = etree.Element(tag)
+        if declared is not None and not same_class(obj.eClass, declared):
+            el.set(f"{{{XSI_NS}}}type", qn(obj))
+        if obj._internal_id:
+            el.set(f"{{{XMI_NS}}}id", str(obj._internal_id))
+        children: list[Any] = []
+        for feat in obj.eClass.eAllStructuralFeatures():
+            if feat.derived or feat.transient:
+                continue
+            value = obj.eGet(feat)
+            is_ref = hasattr(feat, "containment")
+            if not is_ref:
+                if feat.many:
+                    items = [_format(feat.eType, v) for v in value]
+                    if not items:
+                        continue
+                    if any(not s or any(ch.isspace() for ch in s) for s in items):
+                        for s in items:
+                            sub = etree.Element(feat.name)
+                            sub.text = s
+                            children.append(sub)
+                    else:
+                        el.set(feat.name, " ".join(items))
+                    continue
+                if value is None or feat not in obj._isset:
+                    continue
+                if value == feat.get_default_value() and not isinstance(feat.eType, EEnum):
+                    continue
+                if isinstance(feat.eType, EEnum) and feat.defaultValueLiteral is None \
+                        and value is feat.eType.eLiterals[0] and feat.lowerBound == 0:
+                    # EMF's implicit default of an enum is its first literal
+                    continue
+                el.set(feat.name, _format(feat.eType, value))
+            elif feat.containment:
+                for child in (list(value) if feat.many else [value] if value is not None else []):
+                    children.append(build(child, feat.name, feat.eType))
+            else:
+                targets = list(value) if feat.many else ([value] if value is not None else [])
+                local: list[str] = []
+                for t in targets:
+                    text, cross = _ref_string(obj, t, target)
+                    if cross:
+                        sub = etree.Element(feat.name)
+                        real = t._wrapped if isinstance(t, EProxy) and t.resolved else t
+                        if not isinstance(real, EProxy) and not same_class(real.eClass, feat.eType):
+                            sub.set(f"{{{XSI_NS}}}type", qn(real))
+                        sub.set("href", text)
+                        children.append(sub)
+                    else:
+                        local.append(text)
+                if local:
+                    el.set(feat.name, " ".join(local))
+        el.extend(children)
+        return el
+
+    body = build(root, "placeholder", None)
+    for prefix, pkg in used_packages.items():
+        nsmap[prefix] = pkg.nsURI
+    root_el = etree.Element(f"{{{root_pkg.nsURI}}}{root.eClass.name}", nsmap=nsmap)
+    root_el.set(f"{{{XMI_NS}}}version", "2.0")
+    locations = []
+    for prefix, pkg in used_packages.items():
+        ecore = ecore_file(pkg.name).resolve()
+        rel = os.path.relpath(ecore, target.parent).replace(os.sep, "/")
+        locations.append(f"{pkg.nsURI} {rel}")
+    root_el.set(f"{{{XSI_NS}}}schemaLocation", " ".join(locations))
+    for key, val in body.attrib.items():
+        root_el.set(key, val)
+    root_el.extend(list(body))
+    del mm
+    text = etree.tostring(root_el, xml_declaration=True, encoding="UTF-8", pretty_print=True)
+    return bytes(text)
+
+
+def _iter_models(roots: Iterable[EObject]) -> Iterator[EObject]:
+    for r in roots:
+        yield from _all(r)
