@@ -22,6 +22,7 @@ Every loaded element remembers the line where its XMI element starts
 
 from __future__ import annotations
 
+import io
 import math
 import os
 import re
@@ -33,6 +34,7 @@ from typing import Any, Iterable, Iterator
 from lxml import etree
 from pyecore.ecore import EEnum, EObject, EProxy
 from pyecore.resources import URI, ResourceSet
+from pyecore.resources.xmi import XMIResource
 
 from highlap_mde.errors import Diagnostic, ModelError, ValidationError
 from highlap_mde.model.metamodel import Metamodel, ecore_file, metamodel
@@ -63,6 +65,7 @@ class ModelSet:
     def __init__(self, mm: Metamodel | None = None) -> None:
         self.mm = mm or metamodel()
         self.rset = self.mm.register(ResourceSet())
+        self.rset.resource_factory["xmi"] = _xmi_resource
 
     def load(self, path: str | os.PathLike[str], expected: str | None = None) -> Any:
         """Load the model in ``path`` and return its root element.
@@ -116,6 +119,33 @@ class ModelSet:
         data = serialize(root, target)
         write_atomic(target, data)
         return target
+
+
+class _ModelURI(URI):
+    """A file URI whose input stream is the XMI without comments, processing instructions
+    and ``xmi:Extension`` elements: pyecore's reader fails on the first two and does not
+    know the third, while EMF (and the structural checks) skip all three."""
+
+    def create_instream(self) -> Any:
+        parser = etree.XMLParser(remove_comments=True, remove_pis=True, resolve_entities=False,
+                                 no_network=True)
+        tree = etree.parse(self.plain, parser)
+        for ext in list(tree.getroot().iter(f"{{{XMI_NS}}}Extension")):
+            ext.getparent().remove(ext)
+        self._stream = io.BytesIO(etree.tostring(tree))
+        return self._stream
+
+    def close_stream(self) -> None:
+        stream = getattr(self, "_stream", None)
+        if stream is not None:
+            stream.close()
+
+
+def _xmi_resource(uri: URI, **kwargs: Any) -> XMIResource:
+    """The resource factory of a :class:`ModelSet` for ``.xmi`` files (see :class:`_ModelURI`)."""
+    if type(uri) is URI:
+        uri = _ModelURI(uri.plain)
+    return XMIResource(uri, **kwargs)
 
 
 def load(path: str | os.PathLike[str], expected: str | None = None) -> Any:

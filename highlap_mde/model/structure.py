@@ -196,8 +196,22 @@ class _Checker:
             self.error(doc, root.sourceline, f"wrong root class: the file holds {_a(_qualified_name(eclass))}; "
                        f"expected {_a(expected)}", "/")
             return None
+        if expected is None:
+            roots = self.root_classes()
+            if _qualified_name(eclass) not in roots:
+                self.error(doc, root.sourceline, f"wrong root class: {_qualified_name(eclass)} is a part of "
+                           f"other model elements, not a model of its own; a model file holds one of "
+                           f"{', '.join(roots)}", "/")
+                return None
         self.element(doc, root, eclass, "/")
         return doc
+
+    def root_classes(self) -> list[str]:
+        """The concrete classes that no containment holds: the roots a model file may have."""
+        classes = [c for p in self.mm.packages() for c in p.classifiers() if hasattr(c, "eAllSuperTypes")]
+        held = [f.eType for c in classes for f in c.eStructuralFeatures if getattr(f, "containment", False)]
+        return [_qualified_name(c) for c in classes
+                if not c.abstract and not any(_conforms(c, t) for t in held)]
 
     # -- one element -----------------------------------------------------
 
