@@ -391,6 +391,9 @@ def _ref_string(obj: EObject, target: EObject, here: Path) -> tuple[str, bool]:
     own = obj.eResource
     other = target.eResource
     frag = target._internal_id or target.eURIFragment()
+    if other is None and target.eRoot() is not obj.eRoot():
+        raise ModelError(f"cannot save: a reference points to {model_path(target)} in a model "
+                         f"(root {target.eRoot().eClass.name}) that has no file yet; save that model first")
     if other is None or other is own or (own is None and target.eRoot() is obj.eRoot()):
         return frag, False
     other_path = Path(other.uri.plain).resolve()
@@ -450,20 +453,20 @@ def serialize(root: EObject, target: Path) -> bytes:
                     children.append(build(child, feat.name, feat.eType))
             else:
                 targets = list(value) if feat.many else ([value] if value is not None else [])
-                local: list[str] = []
-                for t in targets:
-                    text, cross = _ref_string(obj, t, target)
-                    if cross:
+                refs = [(t, *_ref_string(obj, t, target)) for t in targets]
+                if any(cross for _, _, cross in refs):
+                    # As EMF writes it: once one target is in another document, every
+                    # target is a child element (local ones as href="#id"), so that the
+                    # order of the list survives (an IDREFS attribute is read after them).
+                    for t, text, cross in refs:
                         sub = etree.Element(feat.name)
                         real = t._wrapped if isinstance(t, EProxy) and t.resolved else t
                         if not isinstance(real, EProxy) and not same_class(real.eClass, feat.eType):
                             sub.set(f"{{{XSI_NS}}}type", qn(real))
-                        sub.set("href", text)
+                        sub.set("href", text if cross else f"#{text}")
                         children.append(sub)
-                    else:
-                        local.append(text)
-                if local:
-                    el.set(feat.name, " ".join(local))
+                elif refs:
+                    el.set(feat.name, " ".join(text for _, text, _ in refs))
         el.extend(children)
         return el
 
