@@ -1,0 +1,90 @@
+"""The robot interface a generated controller runs against.
+
+A backend (the kinematic test robot here, the pybullet workcell in
+``highlap_mde.sim``, a real controller) implements :class:`Robot`. Commands are
+non-blocking: they set what the robot does; :meth:`Robot.step` advances one
+control step of ``dt`` seconds; :meth:`Robot.read` returns the sensor readings
+after it. Units: metres, radians, newtons, seconds; every pose is the TCP in the
+world frame of the workcell.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
+
+from highlap_mde.runtime.pose import Frame, Vec
+
+if TYPE_CHECKING:
+    from highlap_mde.runtime.program import TaskSpec
+
+__all__ = ["Robot", "Readings"]
+
+
+@dataclass(frozen=True)
+class Readings:
+    """One snapshot of every sensor.
+
+    ``force`` and ``torque`` are the contact wrench at the TCP in the world frame
+    (N, N m); ``part_tip`` the world position of the tip of the held (or just
+    released) part, None when the backend does not know it (the executor then
+    uses the TCP and the task's tip offset); ``destroy`` the backend's own
+    force-limit signal, None to let the executor compare ``|force|`` with
+    ``force_limit``.
+    """
+
+    time: float
+    tcp: Frame
+    gripper_closed: bool
+    force: Vec = (0.0, 0.0, 0.0)
+    torque: Vec = (0.0, 0.0, 0.0)
+    part_between_jaws: bool = False
+    part_tip: Vec | None = None
+    emergency: bool = False
+    destroy: bool | None = None
+    tool: str = ""
+
+
+@runtime_checkable
+class Robot(Protocol):
+    """What the runtime needs from a robot: read sensors, command actions, step."""
+
+    @property
+    def dt(self) -> float:
+        """The control period (s)."""
+        ...
+
+    def begin_task(self, task: TaskSpec) -> None:
+        """Called before a task runs (a backend may load the task's objects)."""
+        ...
+
+    def read(self) -> Readings:
+        """The sensor readings now."""
+        ...
+
+    def move(self, target: Frame, speed: float) -> None:
+        """Start a position-controlled motion of the TCP to ``target`` at ``speed`` (m/s)."""
+        ...
+
+    def hybrid_move(self, target: Frame, speed: float, centre_of_compliance: Frame,
+                    compliance_frame: Frame, free_axes: tuple[str, ...], wrench: tuple[float, ...]) -> None:
+        """Start a hybrid motion toward ``target``: the ``free_axes`` of
+        ``compliance_frame`` (world) are force controlled to ``wrench`` about the
+        centre of compliance (relative to the TCP), the others position controlled."""
+        ...
+
+    def operate_tool(self, on: bool) -> None:
+        """Close (``on``) or open the gripper, or run/stop a screw driver."""
+        ...
+
+    def change_tool(self, tool: str) -> None:
+        """Mount the tool named ``tool``."""
+        ...
+
+    def locate_object(self, name: str) -> Frame | None:
+        """The world frame of the component ``name``, None when it is not seen."""
+        ...
+
+    def step(self) -> None:
+        """Advance one control step."""
+        ...

@@ -1,0 +1,163 @@
+"""The skill-primitive executor on the kinematic test robot (docs/skill-primitives.md)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+from runtime_tables import FRAMES, peg_in_hole
+
+from highlap_mde.runtime import (
+    Ef,
+    Ep,
+    Ig,
+    Ip,
+    KinematicRobot,
+    Move,
+    Primitive,
+    Robot,
+    St,
+    TaskSpec,
+    any_of,
+    frame,
+    param,
+    run_program,
+    run_task,
+)
+
+STRAIGHT = ["Transfer init to approach grasp", "Transfer approach grasp to grasp", "Close gripper",
+            "Transfer grasp to depart grasp", "Transfer depart grasp to approach hole",
+            "Transfer approach hole to hole", "Inserting peg", "Open gripper", "Transfer to depart assembly"]
+
+
+def test_kinematic_robot_implements_the_protocol() -> None:
+    assert isinstance(KinematicRobot(), Robot)
+
+
+def test_table_ii_peg_in_hole_straight_insertion() -> None:
+    robot = KinematicRobot()
+    report = run_task(robot, peg_in_hole())
+    assert report.ok, report.message
+    assert report.labels == STRAIGHT
+    by = {o.label: o for o in report.outcomes}
+    assert by["Transfer approach grasp to grasp"].fired == "S_Ep(peg) = interrupt"
+    assert by["Transfer approach hole to hole"].fired == "S_Ef(gripper) ≥ epsilon"
+    assert by["Transfer approach hole to hole"].peak_force >= 2.0
+    assert by["Inserting peg"].fired == "S_Ip(peg_tip) = in_hole"
+    # the part was left at the assembled depth, the robot at depart_assembly
+    r = robot.read()
+    assert r.part_tip is not None and r.part_tip[2] == pytest.approx(0.08, abs=1e-3)
+    assert r.tcp.distance(FRAMES["depart_assembly"]) <= 1e-3
+    assert robot.commands.count("HybridMove") == 1
+
+
+def test_search_loop_finds_an_offset_hole() -> None:
+    robot = KinematicRobot(hole_offset=(0.0015, 0.0, 0.0))
+    report = run_task(robot, peg_in_hole())
+    assert report.ok, report.message
+    labels = report.labels
+    assert labels[5:9] == ["Transfer approach hole to hole", "Transfer hole to depart hole",
+                           "Transfer depart hole to next hole position", "Transfer approach hole to hole"]
+    assert labels[-3:] == ["Inserting peg", "Open gripper", "Transfer to depart assembly"]
+    # the first spiral offset (+1 search step) is within the capture radius of the true hole
+    assert labels.count("Transfer depart hole to next hole position") == 1
+
+
+def test_search_exhausted_when_the_hole_is_outside_the_search_area() -> None:
+    report = run_task(KinematicRobot(hole_offset=(0.02, 0.0, 0.0)), peg_in_hole())
+    assert report.status == "search exhausted"
+    assert "Transfer depart hole to next hole position" in report.message
+
+
+def test_false_start_condition_names_the_failing_term() -> None:
+    robot = KinematicRobot(start=FRAMES["approach_grasp"])  # not at init
+    report = run_task(robot, peg_in_hole())
+    assert report.status == "start"
+    assert "S_Ip(gripper) = init" in report.message
+    assert report.outcomes[0].steps == 0
+
+
+def test_timeout_is_a_failure_term_and_a_bound() -> None:
+    never = Primitive("wait", Move("init", FRAMES["init"]), ("Ip", "Ef", "St"),
+                      goal=any_of(Ef("gripper") >= param("epsilon"), St("move") == "TimeOut"))
+    task = TaskSpec("T", "PutDown", (never,), frames=dict(FRAMES), parameters={"timeout": 0.5})
+    out = run_task(KinematicRobot(start=FRAMES["init"]), task).outcomes[0]
+    assert (out.status, out.fired) == ("timeout", "S_St(move) = TimeOut")
+    assert out.steps == 50
+    # not named in the goal: the timer bounds the primitive all the same
+    silent = dataclasses.replace(never, goal=Ef("gripper") >= param("epsilon"))
+    task = dataclasses.replace(task, primitives=(silent,))
+    out = run_task(KinematicRobot(start=FRAMES["init"]), task).outcomes[0]
+    assert out.status == "timeout"
+
+
+def test_emergency_stops_the_primitive() -> None:
+    class Pressing(KinematicRobot):
+        def step(self) -> None:
+            super().step()
+            if self.time >= 0.2:
+                self.press_emergency()
+
+    report = run_task(Pressing(), peg_in_hole())
+    assert report.status == "emergency"
+    assert report.outcomes[0].fired == "S_Sa(emergency) = On"
+
+
+def test_destroy_when_the_force_exceeds_the_limit() -> None:
+    task = peg_in_hole(parameters={**peg_in_hole().parameters, "epsilon": 500.0, "force_limit": 50.0})
+    report = run_task(KinematicRobot(), task)
+    assert report.status == "destroy"
+    assert report.outcomes[-1].label == "Transfer approach hole to hole"
+
+
+def test_lost_part_is_a_failure() -> None:
+    class Dropping(KinematicRobot):
+        def step(self) -> None:
+            super().step()
+            if self.held and self.commands[-1] == "Move" and len(self.commands) == 5:
+                self.held = False
+                self.part = None
+
+    report = run_task(Dropping(), peg_in_hole())
+    assert report.status == "failure"
+    assert report.outcomes[-1].fired == "S_Ep(peg) = no_peg"
+
+
+def test_program_runner_homes_between_tasks() -> None:
+    first = peg_in_hole(name="RT_1")
+    second = peg_in_hole(name="RT_2")
+    report = run_program(KinematicRobot(), "two", [first, second])
+    assert report.ok, [t.message for t in report.tasks]
+    assert report.tasks[0].labels == STRAIGHT
+    assert report.tasks[1].labels == ["home", *STRAIGHT]
+    doc = report.as_dict()
+    assert doc["ok"] and doc["tasks"][1]["primitives"][0]["label"] == "home"
+
+
+def test_program_stops_at_a_failed_task() -> None:
+    bad = peg_in_hole(name="RT_1", parameters={**peg_in_hole().parameters, "searcharea_xy": 0.0})
+    report = run_program(KinematicRobot(hole_offset=(0.003, 0.0, 0.0)), "p", [bad, peg_in_hole(name="RT_2")])
+    assert not report.ok and report.not_run == ["RT_2"]
+
+
+def test_conditions_read_like_table_ii() -> None:
+    c = any_of(Ep("peg") == "no_peg", Ef("gripper") >= param("epsilon"))
+    assert c.text() == "S_Ep(peg) = no_peg ∨ S_Ef(gripper) ≥ epsilon"
+    assert (Ip("gripper") == frame("grasp")).text() == "S_Ip(gripper) = grasp"
+    assert [t.sensor.kind for t in c.comparisons()] == ["Ep", "Ef"]
+    assert (Ig("gripper") == "on").is_failure is False and (Ep("peg") == "no_peg").is_failure
+
+
+def test_unknown_vocabulary_is_an_error() -> None:
+    task = peg_in_hole()
+    bad = dataclasses.replace(task.primitives[0], start=Ip("elbow") == frame("init"))
+    task = dataclasses.replace(task, primitives=(bad, *task.primitives[1:]))
+    with pytest.raises(ValueError, match="elbow"):
+        run_task(KinematicRobot(), task)
+
+
+def test_unknown_successor_is_rejected() -> None:
+    task = peg_in_hole()
+    bad = dataclasses.replace(task.primitives[0], successors=("nowhere",))
+    with pytest.raises(ValueError, match="nowhere"):
+        dataclasses.replace(task, primitives=(bad, *task.primitives[1:]))
