@@ -27,9 +27,10 @@ import math
 import os
 import re
 import tempfile
+from collections.abc import Iterable, Iterator
 from functools import lru_cache
 from pathlib import Path
-from typing import Any, Iterable, Iterator
+from typing import Any
 
 from lxml import etree
 from pyecore.ecore import EEnum, EObject, EProxy
@@ -217,7 +218,7 @@ def _attach_lines(resource: Any, element: Any, shown: str) -> None:
         lines[id(obj)] = el.sourceline or 0
         for feat, children in _containments(obj):
             els = [c for c in el if isinstance(c.tag, str) and etree.QName(c).localname == feat.name]
-            for child, child_el in zip(children, els):
+            for child, child_el in zip(children, els, strict=False):
                 walk(child, child_el)
 
     walk(resource.contents[0], element)
@@ -478,7 +479,7 @@ def serialize(root: EObject, target: Path) -> bytes:
     root_el = etree.Element(f"{{{root_pkg.nsURI}}}{root.eClass.name}", nsmap=nsmap)
     root_el.set(f"{{{XMI_NS}}}version", "2.0")
     locations = []
-    for prefix, pkg in used_packages.items():
+    for pkg in used_packages.values():
         ecore = ecore_file(pkg.name).resolve()
         rel = os.path.relpath(ecore, target.parent).replace(os.sep, "/")
         locations.append(f"{pkg.nsURI} {rel}")
