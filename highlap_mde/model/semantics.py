@@ -319,7 +319,7 @@ def _check_ssr(ssr: Any, p: Any, q: Any, pressure_fit: bool) -> list[Diagnostic]
         want_opposite = kind == "against"
         off = math.pi - angle if want_opposite else angle
         if off > ANGLE_TOLERANCE:
-            how = "opposite" if want_opposite else "the same direction"
+            how = "opposite directions" if want_opposite else "the same direction"
             found.append(_diag(ssr, f"{kind}: the normals (frame z, world frame) of {pair} must point in {how}, "
                                     f"but are {deg:.3g} deg apart"))
         else:

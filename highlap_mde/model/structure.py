@@ -312,7 +312,7 @@ class _Checker:
             if etype.abstract or etype.interface:
                 subs = self.concrete_subclasses(etype)
                 self.error(doc, line, f"<{feat.name}> needs an xsi:type: {etype.name} is abstract; "
-                           f"one of {', '.join(subs)}", path)
+                           f"give one of {', '.join(subs)}", path)
                 return None
             return etype
         prefix, _, name = declared.rpartition(":")
@@ -394,7 +394,7 @@ class _Checker:
             node = doc.ids.get(frag)
             if node is None:
                 hint = _suggest(frag, list(doc.ids))
-                return None, f"no element of {doc.file} has this xmi:id{hint}"
+                return None, f"no element has the xmi:id '{frag}' in this file{hint}"
             return node, ""
         segments = frag.split("/")[1:]
         if segments and segments[0] in ("", "0"):
@@ -430,7 +430,7 @@ class _Checker:
             return None, other
         node, why = self.fragment(other, frag)
         if node is None:
-            return None, why.replace(other.file, f"'{rel}'")
+            return None, why.replace("in this file", f"in '{rel}'")
         return node, ""
 
     def other_document(self, target: Path, rel: str) -> _Document | str:
