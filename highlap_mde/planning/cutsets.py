@@ -1,0 +1,193 @@
+"""Cut-set generation (section III-B): connected bipartitions of connected subassemblies.
+
+A cut of a node S splits it into two halves (C', C'') that are both connected in the
+liaison graph. In database terms a cut is a csg-cmp-pair, and the enumeration below
+is the top-down partitioning of MinCutConservative / MinCutBranch (Fender &
+Moerkotte): it grows a connected half ``C`` that contains a fixed start component
+``t`` and never visits a disconnected bipartition.
+
+The growth step adds a neighbour ``v`` of ``C``. The rest ``S \\ (C | v)`` may fall
+apart into components; since the other half of any cut below this step must be
+connected, it lies inside exactly one of those components ``K``, and every other
+component must join ``C``. So the step branches over ``K`` and continues with
+``C' = S \\ K`` -- which is itself a valid cut, because ``K`` is connected. Every
+recursive call therefore emits one cut; a call spends at most one component
+search per neighbour, so the work per cut is O(n) mask operations, independent of
+how many disconnected bipartitions exist (the brute force below tries all
+2^(|S|-1) of them). Neighbours already branched on are excluded from later
+siblings (set ``X``), and ``X`` must stay inside ``K``; that makes every cut appear
+exactly once (proof in the tests: counts against the closed forms).
+
+:func:`enumerate_nodes` runs the enumeration from the whole assembly downward and
+memoises nodes, so each subassembly appears once however many cuts produce it.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from highlap_mde.planning.liaison import LiaisonGraph, popcount
+
+__all__ = ["connected_cuts", "brute_force_cuts", "enumerate_nodes", "Enumeration", "Cut"]
+
+
+def connected_cuts(graph: LiaisonGraph, node: int) -> list[tuple[int, int]]:
+    """Every cut ``(C, S \\ C)`` of the connected ``node`` into two connected halves.
+
+    Each unordered cut appears once, with the half holding the lowest component first.
+    """
+    if popcount(node) < 2:
+        return []
+    t = node & -node
+    adj = graph.adjacency
+    out: list[tuple[int, int]] = []
+
+    def reach(seed: int, within: int) -> int:
+        comp = frontier = seed
+        while frontier:
+            new = 0
+            while frontier:
+                low = frontier & -frontier
+                new |= adj[low.bit_length() - 1]
+                frontier ^= low
+            frontier = new & within & ~comp
+            comp |= frontier
+        return comp
+
+    def grow(c: int, other: int, x: int) -> None:
+        # c: the connected half so far (holds t); other = node \ c; x: excluded from c.
+        # The neighbours of c inside the node all lie in `other`: scan that side.
+        nb = 0
+        scan = other & ~x
+        while scan:
+            low = scan & -scan
+            if adj[low.bit_length() - 1] & c:
+                nb |= low
+            scan ^= low
+        excluded = x
+        while nb:
+            v = nb & -nb
+            nb ^= v
+            rest = other & ~v
+            if rest:
+                if excluded:
+                    # the excluded components must stay together in the other half: only
+                    # the component of rest that holds them can be that half
+                    k = reach(excluded & -excluded, rest)
+                    if not excluded & ~k:
+                        c2 = node & ~k
+                        out.append((c2, k))
+                        grow(c2, k, excluded)
+                else:
+                    left = rest
+                    while left:
+                        k = reach(left & -left, rest)
+                        left &= ~k
+                        c2 = node & ~k
+                        out.append((c2, k))
+                        grow(c2, k, excluded)
+            excluded |= v
+
+    if graph.connected(node & ~t):
+        out.append((t, node & ~t))
+    grow(t, node & ~t, 0)
+    return out
+
+
+def brute_force_cuts(graph: LiaisonGraph, node: int) -> list[tuple[int, int]]:
+    """The baseline: try every bipartition of ``node`` (all 2^(|S|-1) of them, subsets
+    enumerated in O(1) each) and keep those with two connected halves."""
+    if popcount(node) < 2:
+        return []
+    t = node & -node
+    rest = node & ~t
+    connected = graph.connected
+    out = []
+    sub = rest
+    while True:
+        a = t | sub
+        b = node & ~a
+        if b and connected(a) and connected(b):
+            out.append((a, b))
+        if not sub:
+            break
+        sub = (sub - 1) & rest
+    return out
+
+
+@dataclass(slots=True)
+class Cut:
+    """One accepted cut of a node: the two halves and what the acceptor returned."""
+
+    parent: int
+    first: int
+    second: int
+    payload: Any = None
+
+
+@dataclass
+class Enumeration:
+    """The nodes reached from the root and the accepted cuts of each, in discovery order."""
+
+    root: int
+    nodes: list[int] = field(default_factory=list)
+    cuts: dict[int, list[Cut]] = field(default_factory=dict)
+    examined: int = 0
+
+    @property
+    def hyperarc_count(self) -> int:
+        return sum(len(v) for v in self.cuts.values())
+
+
+def enumerate_nodes(
+    graph: LiaisonGraph,
+    root: int | None = None,
+    accept: Callable[[int, int, int], Any] | None = None,
+    allowed: Callable[[int], bool] | None = None,
+    cuts: Callable[[LiaisonGraph, int], list[tuple[int, int]]] = connected_cuts,
+    progress: Callable[[str], None] | None = None,
+) -> Enumeration:
+    """The AND/OR graph skeleton by disassembly from ``root`` (default: the whole assembly).
+
+    ``allowed(mask)`` is the global constraint on nodes (the hierarchy H);
+    ``accept(parent, first, second)`` the local constraints on a cut: it returns
+    ``None`` to reject the cut, anything else is kept as the cut's payload.
+    Both halves of an accepted cut become nodes (memoised by mask).
+    """
+    root = graph.full if root is None else root
+    if not graph.connected(root):
+        raise ValueError("the root subassembly is not connected in the liaison graph")
+    result = Enumeration(root=root)
+    seen = {root}
+    queue = [root]
+    head = 0
+    while head < len(queue):
+        node = queue[head]
+        head += 1
+        accepted: list[Cut] = []
+        found = cuts(graph, node)
+        result.examined += len(found)
+        for a, b in found:
+            if allowed is not None and not (allowed(a) and allowed(b)):
+                continue
+            payload = accept(node, a, b) if accept is not None else True
+            if payload is None:
+                continue
+            accepted.append(Cut(node, a, b, payload))
+            if a not in seen:
+                seen.add(a)
+                queue.append(a)
+            if b not in seen:
+                seen.add(b)
+                queue.append(b)
+        result.cuts[node] = accepted
+        result.nodes = queue
+        if progress is not None and head % 500 == 0:
+            progress(f"planning: {head} of {len(queue)} nodes, {result.examined} cuts examined")
+    return result
+
+
+sys.setrecursionlimit(max(sys.getrecursionlimit(), 10000))
