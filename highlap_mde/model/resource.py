@@ -114,9 +114,9 @@ class ModelSet:
             resource = self.rset.create_resource(uri)
             resource.append(root)
         elif Path(resource.uri.plain).resolve() != target:
-            del self.rset.resources[resource.uri.normalize()]
+            # pyecore's uri setter moves the resource set's entry to the new key
+            self.rset.resources.setdefault(resource.uri.normalize(), resource)
             resource.uri = uri
-            self.rset.resources[uri.normalize()] = resource
         data = serialize(root, target)
         write_atomic(target, data)
         return target
