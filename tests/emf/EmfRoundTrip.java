@@ -173,11 +173,14 @@ public final class EmfRoundTrip {
                 }
                 continue;
             }
+            errors += reportErrors(r);
+            if (r.getContents().isEmpty()) {
+                continue;  // a document referred to that could not be loaded
+            }
             if (!loaded.contains(r)) {
                 System.out.println("LOADED " + file + " (on demand)");
             }
             instances.add(r);
-            errors += reportErrors(r);
             errors += reportUnresolved(r, file);
             for (EObject root : r.getContents()) {
                 errors += validate(root, file);
