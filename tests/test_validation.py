@@ -105,7 +105,7 @@ STRUCTURAL = {p.name for p in BROKEN if p.name.split(".")[0] in {
     "unknown_attribute", "unknown_element", "unknown_enum_literal", "bad_number", "bad_boolean",
     "missing_required_element", "missing_required_reference", "too_many_values", "too_few_values",
     "duplicate_id", "dangling_reference", "dangling_fragment", "wrong_reference_type", "abstract_type",
-    "bad_xsi_type", "unresolved_href", "href_bad_fragment"}}
+    "bad_xsi_type", "unresolved_href", "href_bad_fragment", "href_into_broken_file"}}
 
 
 @pytest.mark.parametrize("name", sorted(STRUCTURAL))
@@ -135,6 +135,18 @@ def test_wrong_root_class_when_an_assembly_is_expected() -> None:
     assert d.line == 2
     assert "wrong root class" in d.message and "andor.AndOrGraph" in d.message
     assert "expected an assembly.Assembly" in d.message
+
+
+EXAMPLES = sorted((MODELS.parent.parent / "examples").glob("*/*.assembly.xmi"))
+
+
+@pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.parent.name)
+def test_shipped_examples_validate_clean(path: Path) -> None:
+    assert validate(path) == []
+
+
+def test_examples_are_there() -> None:
+    assert {p.parent.name for p in EXAMPLES} >= {"cranfield", "motor"}
 
 
 def test_emf_style_model_loads_like_ours() -> None:

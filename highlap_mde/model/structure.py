@@ -153,18 +153,18 @@ class _Document:
     nodes: dict[Any, _Node] = field(default_factory=dict)
     ids: dict[str, _Node] = field(default_factory=dict)
     refs: list[_Ref] = field(default_factory=list)
+    errors: list[Diagnostic] = field(default_factory=list)
 
 
 class _Checker:
-    def __init__(self, mm: Metamodel, report: bool = True) -> None:
+    def __init__(self, mm: Metamodel) -> None:
         self.mm = mm
-        self.report = report
         self.diagnostics: list[Diagnostic] = []
         self.others: dict[Path, _Document | str] = {}
+        self.reported: set[Path] = set()
 
     def error(self, doc: _Document, line: int | None, message: str, path: str = "") -> None:
-        if self.report:
-            self.diagnostics.append(Diagnostic(doc.file, line or 1, "error", message, path))
+        self.diagnostics.append(Diagnostic(doc.file, line or 1, "error", message, path))
 
     # -- the root --------------------------------------------------------
 
@@ -375,10 +375,17 @@ class _Checker:
     def resolve_references(self, doc: _Document) -> None:
         for ref in doc.refs:
             feat = ref.feat
+            other: _Document | None = None
             if ref.href or "#" in ref.token:
-                target, why = self.external(doc, ref.token)
+                target, why, other = self.external(doc, ref.token)
             else:
                 target, why = self.fragment(doc, ref.token)
+            if other is not None and other.errors and other.real not in self.reported:
+                self.reported.add(other.real)
+                first = other.errors[0]
+                self.error(doc, ref.line, f"the referenced file '{other.file}' has {len(other.errors)} "
+                           f"structural error(s), the first at line {first.line}: {first.message}; "
+                           f"validate '{other.file}' and fix it", ref.node.path)
             if target is None:
                 kind = "unresolved href" if ref.href or "#" in ref.token else "dangling reference"
                 self.error(doc, ref.line, f"{kind} '{feat.name}' -> '{ref.token}': {why}", ref.node.path)
@@ -414,24 +421,25 @@ class _Checker:
             return None, "the fragment names an element that is not a model element"
         return node, ""
 
-    def external(self, doc: _Document, token: str) -> tuple[_Node | None, str]:
-        """The element an ``href`` names in another file (read with lxml, not loaded)."""
+    def external(self, doc: _Document, token: str) -> tuple[_Node | None, str, _Document | None]:
+        """The element an ``href`` names in another file (read with lxml, not loaded),
+        why there is none, and the other file's document."""
         file_part, _, frag = token.partition("#")
         if not file_part:
-            return self.fragment(doc, frag)
+            return (*self.fragment(doc, frag), None)
         if re.match(r"[A-Za-z][A-Za-z0-9+.-]+:", file_part) and not file_part.startswith("file:"):
-            return None, f"only relative file references are supported, not '{file_part}'"
+            return None, f"only relative file references are supported, not '{file_part}'", None
         rel = unquote(file_part.removeprefix("file://").removeprefix("file:"))
         target = (doc.real.parent / rel).resolve()
         if target == doc.real.resolve():
-            return self.fragment(doc, frag)
+            return (*self.fragment(doc, frag), None)
         other = self.other_document(target, rel)
         if isinstance(other, str):
-            return None, other
+            return None, other, None
         node, why = self.fragment(other, frag)
         if node is None:
-            return None, why.replace("in this file", f"in '{rel}'")
-        return node, ""
+            return None, why.replace("in this file", f"in '{rel}'"), other
+        return node, "", other
 
     def other_document(self, target: Path, rel: str) -> _Document | str:
         if target in self.others:
@@ -446,9 +454,16 @@ class _Checker:
             except (OSError, etree.XMLSyntaxError) as exc:
                 result = f"the file '{rel}' cannot be read as XML ({exc}); validate it first"
             else:
-                quiet = _Checker(self.mm, report=False)
-                doc = quiet.document(root, rel, target, None)
-                result = doc if doc is not None else f"the file '{rel}' is not a highlap-mde model"
+                inner = _Checker(self.mm)
+                inner.others = self.others
+                doc = inner.document(root, rel, target, None)
+                if doc is None:
+                    result = f"the file '{rel}' is not a highlap-mde model ({inner.diagnostics[0].message})"
+                else:
+                    self.others[target] = doc  # before its own references: a cycle of hrefs ends here
+                    inner.resolve_references(doc)
+                    doc.errors = [d for d in inner.diagnostics if d.severity == "error"]
+                    result = doc
         self.others[target] = result
         return result
 
