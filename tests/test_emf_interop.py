@@ -516,6 +516,17 @@ def test_emf_loads_every_shipped_model(shipped: tuple[list[Path], Path, EmfResul
     assert len(saved) >= len(files)
 
 
+def test_emf_opens_shipped_models_through_schema_location(emf: EmfTool, tmp_path: Path) -> None:
+    """As Eclipse's reflective editor: no package registered, found by xsi:schemaLocation."""
+    files = shipped_models()
+    if not files:
+        skip_or_fail("no shipped models yet (examples/**/*.xmi, generators/**/*.xmi)")
+    for f in files:
+        result = emf.run([f], base=REPO, out=tmp_path / f.stem, schema_location=True)
+        check_emf(result)
+        assert result.lines("PACKAGE"), result.output
+
+
 def test_emf_saved_shipped_models_reload_equal(shipped: tuple[list[Path], Path, EmfResult]) -> None:
     files, out, result = shipped
     check_emf(result)

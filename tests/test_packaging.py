@@ -18,6 +18,7 @@ import sys
 import sysconfig
 import zipfile
 from pathlib import Path
+from xml.etree import ElementTree
 
 import pytest
 from conftest import REPO, skip_or_fail
@@ -134,6 +135,12 @@ def test_installed_highlap_validates_the_packaged_example(installed: tuple[Path,
         skip_or_fail(f"{EXAMPLE} does not exist yet")
     model = purelib / "highlap_mde" / "_data" / EXAMPLE
     assert model.is_file(), f"{model} is not in the installed wheel"
+    # its xsi:schemaLocation (relative) finds the packaged .ecore, as in the repo
+    root = ElementTree.parse(model).getroot()
+    parts = (root.get("{http://www.w3.org/2001/XMLSchema-instance}schemaLocation") or "").split()
+    assert parts, f"{model} has no xsi:schemaLocation"
+    for location in parts[1::2]:
+        assert (model.parent / location).is_file(), f"{model}: schemaLocation {location} not in the wheel"
     proc = _run([str(_bin(venv, "highlap")), "validate", "--json", str(model)], cwd=tmp_path,
                 env=_clean_env())
     try:
