@@ -362,6 +362,12 @@ def _base_matrix(component: Any) -> np.ndarray:
     return to_matrix(base)
 
 
+def _placed(mesh: trimesh.Trimesh, M: np.ndarray) -> trimesh.Trimesh:
+    """A new mesh with the vertices of ``mesh`` mapped by the rigid transform ``M``."""
+    verts = np.asarray(mesh.vertices) @ M[:3, :3].T + M[:3, 3]
+    return trimesh.Trimesh(vertices=verts, faces=np.asarray(mesh.faces).copy(), process=False)
+
+
 def component_mesh(component: Any, world: bool = True) -> trimesh.Trimesh:
     """The component's solid as a mesh (m): placed in the world frame of the
     assembled product by its base frame when ``world``, else in the base frame.
@@ -373,9 +379,7 @@ def component_mesh(component: Any, world: bool = True) -> trimesh.Trimesh:
         return entry.local
     key = _base_key(component)
     if entry.world is None or entry.world_key != key:
-        mesh = entry.local.copy()
-        mesh.apply_transform(_base_matrix(component))
-        entry.world, entry.world_key = mesh, key
+        entry.world, entry.world_key = _placed(entry.local, _base_matrix(component)), key
     return entry.world
 
 
@@ -395,12 +399,7 @@ def convex_pieces(component: Any, world: bool = True) -> list[trimesh.Trimesh]:
     key = _base_key(component)
     if entry.world_pieces is None or entry.pieces_key != key:
         B = _base_matrix(component)
-        placed = []
-        for p in entry.pieces:
-            q = p.copy()
-            q.apply_transform(B)
-            placed.append(q)
-        entry.world_pieces, entry.pieces_key = placed, key
+        entry.world_pieces, entry.pieces_key = [_placed(p, B) for p in entry.pieces], key
     return entry.world_pieces
 
 
