@@ -28,8 +28,8 @@ EMF_JARS = tuple(Path("/usr/share/java") / name for name in (
 
 
 def in_ci() -> bool:
-    """Whether the suite runs under CI (``CI=true``): missing tools fail instead of skipping."""
-    return os.environ.get("CI", "").strip().lower() == "true"
+    """Whether the suite runs under CI (``CI=true``, also 1 or yes): missing tools fail instead of skipping."""
+    return os.environ.get("CI", "").strip().lower() in ("true", "1", "yes")
 
 
 def skip_or_fail(reason: str) -> None:
