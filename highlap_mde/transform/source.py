@@ -1,0 +1,57 @@
+"""What ``highlap classify`` and ``highlap decompose`` read: an assembly model (then
+the planner runs first) or a saved plan, and where their outputs go."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from highlap_mde.errors import TransformError, ValidationError
+from highlap_mde.model.resource import ModelSet, location
+
+__all__ = ["load_plan", "model_name", "default_output_dir"]
+
+_SUFFIXES = (".assembly.xmi", ".andor.xmi", ".tasks.xmi", ".xmi")
+
+
+def model_name(path: str | os.PathLike[str]) -> str:
+    """``examples/cranfield/cranfield.assembly.xmi`` -> ``cranfield``."""
+    name = Path(path).name
+    for suffix in _SUFFIXES:
+        if name.endswith(suffix):
+            return name[: -len(suffix)]
+    return Path(path).stem
+
+
+def default_output_dir(path: str | os.PathLike[str]) -> Path:
+    """``./highlap-out/<name>/``."""
+    return Path("highlap-out") / model_name(path)
+
+
+def load_plan(path: str | os.PathLike[str], models: ModelSet,
+              log: Callable[[str], None] = lambda _m: None) -> tuple[Any, bool]:
+    """(AND/OR graph, planned here) of ``path``: a saved plan (``andor.AndOrGraph``) is
+    loaded; an assembly model is validated and planned (``highlap_mde.planning.plan``)."""
+    root = models.load(path)
+    kind = root.eClass.name
+    if kind == "AndOrGraph":
+        return root, False
+    if kind != "Assembly":
+        file, line, mpath = location(root)
+        raise TransformError(f"expected an assembly model (*.assembly.xmi) or a plan (*.andor.xmi), "
+                             f"not a {kind}", file, line or 1, mpath)
+    from highlap_mde.model.validation import validate
+
+    diagnostics = validate(path, models)
+    errors = [d for d in diagnostics if d.severity == "error"]
+    if errors:
+        raise ValidationError(f"{path}: {len(errors)} error(s)", str(path), errors[0].line, diagnostics=diagnostics)
+    try:
+        from highlap_mde.planning import plan
+    except ImportError as exc:  # the planner stage is built separately
+        raise TransformError(f"cannot plan {path}: the planner is not available ({exc}); "
+                             "pass a saved plan (*.andor.xmi) instead", str(path)) from exc
+    log(f"planning {path} ...")
+    return plan(root), True
