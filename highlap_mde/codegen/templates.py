@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 from typing import Any
 
 import jinja2
@@ -21,11 +21,18 @@ def _vec(values: Any, digits: int = 4) -> str:
     return "(" + ", ".join(f"{float(v):.{digits}f}" for v in values) + ")"
 
 
+def _filters() -> dict[str, Any]:
+    from highlap_mde.codegen.pyexpr import pycondition, pyfloat, pyframe, pystr, slug
+
+    return {"fmt": _fmt, "vec": _vec, "pyfloat": pyfloat, "pyframe": pyframe, "pystr": pystr,
+            "pycondition": pycondition, "slug": slug}
+
+
 #: every filter the templates may use, registered in this one place
-FILTERS = {"fmt": _fmt, "vec": _vec}
+FILTERS = _filters()
 
 
-@lru_cache(maxsize=None)
+@cache
 def environment(target: str) -> jinja2.Environment:
     """The environment of one target folder (``generators/<target>``)."""
     env = jinja2.Environment(

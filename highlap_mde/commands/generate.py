@@ -3,21 +3,41 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from highlap_mde.cli import Log, Outcome
-from highlap_mde.commands._common import not_built
 
 NAME = "generate"
 HELP = "generate Python controllers and validation tests from a task model"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("model", metavar="MODEL", help="the input model file")
-    parser.add_argument("-o", "--output", metavar="DIR", help="the output folder")
+    parser.add_argument("model", metavar="TASKS", help="the task model (*.tasks.xmi)")
+    parser.add_argument("-o", "--output", metavar="DIR", default="generated",
+                        help="the folder that receives <program>/ (default: generated)")
+    parser.add_argument("--target", dest="targets", metavar="NAME", action="append",
+                        help="a target to generate (repeatable; default: python_controller and "
+                             "validation_tests); see --list-targets")
+    parser.add_argument("--list-targets", action="store_true", help="list the targets and exit")
+    parser.add_argument("--force", action="store_true",
+                        help="overwrite files whose generated part was edited by hand")
 
 
 def run(args: argparse.Namespace, log: Log) -> Outcome:
-    return not_built(NAME)
+    from highlap_mde.codegen import generate, target, targets
+
+    if args.list_targets:
+        names = targets()
+        lines = [f"{n}: {target(n).description}" for n in names]
+        return Outcome({"targets": names}, "\n".join(lines), 0)
+    log(f"highlap generate: {args.model} -> {args.output}")
+    result = generate(Path(args.model), Path(args.output), args.targets, force=args.force)
+    doc = result.as_dict()
+    text = (f"{len(doc['files'])} file(s): {doc['written']} written, {doc['unchanged']} unchanged, "
+            f"{doc['removed']} removed")
+    if result.orphaned:
+        text += "\nuser code of vanished regions kept in: " + ", ".join(result.orphaned)
+    return Outcome(doc, text, 0)
 
 
 COMMAND = (NAME, HELP, add_arguments, run)

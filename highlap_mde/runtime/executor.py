@@ -160,7 +160,12 @@ class Evaluation:
         kind, prop, op = term.sensor.kind, term.sensor.property, term.op
         if kind == "Ip":
             return self._position(prop, op, term.value)
+        if kind == "Ep" and prop == "object":
+            return self._object(op, term)
         state = self._state(kind, prop)
+        if kind == "Ig" and prop == "tool":
+            held = state == str(term.value)
+            return held if op == "eq" else not held
         if isinstance(state, str):
             value = str(term.value)
             if value not in STATE_LITERALS:
@@ -172,8 +177,23 @@ class Evaluation:
             raise ConditionError(f"{term.text()}: a state compares only with = or ≠")
         return _order(state, op, self._number(term.value))
 
+    def _object(self, op: str, term: Comparison) -> bool:
+        """``S_Ep(object) = <frame>``: the located part, mapped through the grasp."""
+        name = term.value.name if isinstance(term.value, FrameRef) else str(term.value)
+        if name not in self.g.task.frames:
+            raise ConditionError(f"{term.text()}: {name!r} is not a frame of the task")
+        pose = self.r.part_pose
+        target = self.g.frame(name)
+        held = pose is not None and pose.distance(target) <= self.g.param("pose_tolerance") and \
+            pose.angle(target) <= self.g.param("angle_tolerance")
+        if op not in ("eq", "ne"):
+            raise ConditionError(f"{term.text()}: a pose compares only with = or ≠")
+        return held if op == "eq" else not held
+
     def _state(self, kind: str, prop: str) -> str | float:
         r = self.r
+        if kind == "Ig" and prop == "tool":
+            return self.g.task.tool_kinds.get(r.tool, r.tool)
         if kind == "Ig":
             return "on" if r.gripper_closed else "off"
         if kind == "Ef":
@@ -218,7 +238,15 @@ class Evaluation:
         if measure not in ("", "z", "xy"):
             raise ConditionError(f"S_Ip({prop}): unknown measure {measure!r}; use .z or .xy")
         mine = self.g.lateral(point) if lateral else self.g.height(point)
-        return _order(mine, op, self._measure(value, lateral))
+        threshold = self._measure(value, lateral)
+        if isinstance(name, str) and (name in self.g.task.frames or name in COMPUTED_FRAMES):
+            # against a frame's height: within the pose tolerance, like = on poses
+            tol = self.g.param("pose_tolerance")
+            if op in ("ge", "gt"):
+                return mine >= threshold - tol
+            if op in ("le", "lt"):
+                return mine <= threshold + tol
+        return _order(mine, op, threshold)
 
 
 def _order(a: float, op: str, b: float) -> bool:

@@ -76,6 +76,7 @@ class KinematicRobot:
         self._tool_target = False
         self._screwing = False
         self.commands: list[str] = []
+        self._located = False
 
     # ------------------------------------------------------------ protocol
     @property
@@ -103,7 +104,7 @@ class KinematicRobot:
             tip = (self.part @ self.geometry.tip).position
         return Readings(time=self.time, tcp=self.tcp, gripper_closed=self.gripper_closed, force=self.force,
                         torque=(0.0, 0.0, self.torque), part_between_jaws=self._between_jaws(),
-                        part_tip=tip, emergency=self.emergency, tool=self.tool)
+                        part_tip=tip, part_pose=self.part if self._located or self.held else None, emergency=self.emergency, tool=self.tool)
 
     def move(self, target: Frame, speed: float) -> None:
         self.commands.append("Move")
@@ -150,6 +151,7 @@ class KinematicRobot:
     def locate_object(self, name: str) -> Frame | None:
         self.commands.append(f"LocateObject({name})")
         self._command = "idle"
+        self._located = self.part is not None
         return self.part
 
     def step(self) -> None:

@@ -133,7 +133,8 @@ class TaskSpec:
 
     ``frames`` are TCP poses in the world frame (m); ``parameters`` use the
     units of ``docs/skill-primitives.md``; ``depart_direction`` is a unit vector
-    in the world frame (the active part leaves the passive one along it).
+    in the world frame (the active part leaves the passive one along it);
+    ``tool_kinds`` maps the workcell's tool names to their kinds (``S_Ig(tool)``).
     """
 
     name: str
@@ -145,6 +146,7 @@ class TaskSpec:
     active: tuple[str, ...] = ()
     passive: tuple[str, ...] = ()
     tool: str = ""
+    tool_kinds: dict[str, str] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         labels = [p.label for p in self.primitives]

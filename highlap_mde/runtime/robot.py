@@ -28,7 +28,8 @@ class Readings:
     ``force`` and ``torque`` are the contact wrench at the TCP in the world frame
     (N, N m); ``part_tip`` the world position of the tip of the held (or just
     released) part, None when the backend does not know it (the executor then
-    uses the TCP and the task's tip offset); ``destroy`` the backend's own
+    uses the TCP and the task's tip offset); ``part_pose`` the located part as the
+    TCP pose that holds it (``S_Ep(object)``), None when not located; ``destroy`` the backend's own
     force-limit signal, None to let the executor compare ``|force|`` with
     ``force_limit``.
     """
@@ -40,6 +41,7 @@ class Readings:
     torque: Vec = (0.0, 0.0, 0.0)
     part_between_jaws: bool = False
     part_tip: Vec | None = None
+    part_pose: Frame | None = None
     emergency: bool = False
     destroy: bool | None = None
     tool: str = ""

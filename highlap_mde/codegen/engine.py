@@ -1,0 +1,269 @@
+"""The generator engine: a :class:`Generator` per target owns :class:`Task` s, each
+making one artefact per element from one template (after pyecoregen/pymultigen);
+:func:`write_artefacts` writes them incrementally and atomically, keeps user-code
+regions, and refuses files whose generated part was edited by hand.
+
+Each output folder holds ``.highlap-generated.json``: for every generated file its
+target and the hash of its generated part. That record tells which files the
+generator owns, which were hand-edited, and which to remove when a target no
+longer produces them.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from highlap_mde import __version__
+from highlap_mde.codegen.regions import (
+    RegionError,
+    fill_regions,
+    generated_hash,
+    parse_regions,
+    render_orphans,
+)
+from highlap_mde.codegen.templates import environment
+from highlap_mde.errors import CodegenError, Diagnostic
+from highlap_mde.model.resource import write_atomic
+
+__all__ = [
+    "Task",
+    "Generator",
+    "Artefact",
+    "GenerationResult",
+    "MANIFEST",
+    "register",
+    "targets",
+    "target",
+    "write_artefacts",
+]
+
+MANIFEST = ".highlap-generated.json"
+
+
+@dataclass(frozen=True)
+class Artefact:
+    """One file a task made: its path relative to the output folder and its text."""
+
+    path: str
+    text: str
+    target: str
+
+
+class Task:
+    """Makes one artefact per element of ``element_type`` from ``template_name``."""
+
+    element_type: str = "TaskProgram"
+    template_name: str = ""
+
+    def __init__(self, generator: Generator) -> None:
+        self.generator = generator
+
+    def elements(self, root: Any) -> list[Any]:
+        """The elements this task makes an artefact for (the root by default)."""
+        if root.eClass.name == self.element_type:
+            return [root]
+        return [e for e in root.eAllContents() if e.eClass.name == self.element_type]
+
+    def filename_for_element(self, element: Any) -> str:
+        raise NotImplementedError
+
+    def create_template_context(self, element: Any, **context: Any) -> dict[str, Any]:
+        return {"element": element, **context}
+
+    def render(self, element: Any, **context: Any) -> str:
+        ctx = self.create_template_context(element, **context)
+        return environment(self.generator.target).get_template(self.template_name).render(**ctx)
+
+    def artefacts(self, root: Any, **context: Any) -> Iterable[Artefact]:
+        for element in self.elements(root):
+            yield Artefact(self.filename_for_element(element), self.render(element, **context),
+                           self.generator.target)
+
+
+class Generator:
+    """A target: a named list of tasks writing into one output folder."""
+
+    target: str = ""
+    description: str = ""
+    tasks: tuple[type[Task], ...] = ()
+
+    def folder(self, root: Any) -> str:
+        """The output folder (below ``-o DIR``): the program's name by default."""
+        return str(root.name)
+
+    def context(self, root: Any, source: str) -> dict[str, Any]:
+        """What every template of this target sees."""
+        return {"source": source, "generator": f"highlap-mde {__version__}", "target": self.target,
+                "version": __version__}
+
+    def artefacts(self, root: Any, source: str) -> list[Artefact]:
+        ctx = self.context(root, source)
+        out: list[Artefact] = []
+        for task_class in self.tasks:
+            out.extend(task_class(self).artefacts(root, **ctx))
+        return out
+
+
+_TARGETS: dict[str, Callable[[], Generator]] = {}
+
+
+def register(name: str, factory: Callable[[], Generator]) -> None:
+    """Register a target by name (a later registration replaces an earlier one)."""
+    _TARGETS[name] = factory
+
+
+def targets() -> list[str]:
+    """The names of the registered targets, sorted."""
+    from highlap_mde.codegen import targets as _builtin  # noqa: F401 - registers the built-in targets
+
+    return sorted(_TARGETS)
+
+
+def target(name: str) -> Generator:
+    """The generator of the target ``name``; a :class:`CodegenError` names the known ones."""
+    known = targets()
+    if name not in _TARGETS:
+        raise CodegenError(f"unknown target '{name}'; the targets are: {', '.join(known)}")
+    return _TARGETS[name]()
+
+
+@dataclass
+class GenerationResult:
+    """What a generation did: every file it produced and the counts."""
+
+    files: list[str] = field(default_factory=list)
+    written: list[str] = field(default_factory=list)
+    unchanged: list[str] = field(default_factory=list)
+    removed: list[str] = field(default_factory=list)
+    orphaned: list[str] = field(default_factory=list)
+
+    def merge(self, other: GenerationResult) -> None:
+        for name in ("files", "written", "unchanged", "removed", "orphaned"):
+            getattr(self, name).extend(getattr(other, name))
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"files": list(self.files), "written": len(self.written), "unchanged": len(self.unchanged),
+                "removed": len(self.removed), "orphaned": list(self.orphaned)}
+
+
+def _read_manifest(folder: Path) -> dict[str, dict[str, str]]:
+    path = folder / MANIFEST
+    if not path.is_file():
+        return {}
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+        return {str(k): dict(v) for k, v in data.get("files", {}).items()}
+    except (ValueError, AttributeError) as exc:
+        raise CodegenError(f"the generation record is damaged: {exc}; delete it and rerun with --force",
+                           str(path)) from exc
+
+
+def _manifest_text(entries: dict[str, dict[str, str]]) -> str:
+    doc = {"generator": "highlap-mde", "files": {k: entries[k] for k in sorted(entries)}}
+    return json.dumps(doc, indent=1, sort_keys=True) + "\n"
+
+
+def write_artefacts(folder: Path, artefacts: list[Artefact], targets_run: Iterable[str],
+                    force: bool = False) -> GenerationResult:
+    """Write ``artefacts`` into ``folder``: unchanged files untouched, user-code
+    regions kept (orphans to ``<file>.orphaned``), files of ``targets_run`` that are
+    no longer produced removed. Nothing is written when any file is refused."""
+    result = GenerationResult()
+    manifest = _read_manifest(folder)
+    run = set(targets_run)
+    problems: list[Diagnostic] = []
+    writes: list[tuple[Path, str]] = []
+    orphan_writes: dict[Path, str] = {}
+    new_manifest = {k: v for k, v in manifest.items() if v.get("target") not in run}
+
+    def owned(rel: str, text: str) -> bool:
+        recorded = manifest.get(rel)
+        try:
+            return recorded is not None and recorded.get("sha256") == generated_hash(text)
+        except RegionError:
+            return False
+
+    def orphan(path: Path, rel: str, bodies: dict[str, str]) -> None:
+        if not bodies:
+            return
+        opath = path.with_name(path.name + ".orphaned")
+        previous = orphan_writes.get(opath) or (opath.read_text(encoding="utf-8") if opath.exists() else "")
+        add = render_orphans(rel, bodies)
+        orphan_writes[opath] = previous + ("\n" if previous else "") + add
+
+    seen: set[str] = set()
+    for art in artefacts:
+        if art.path in seen:
+            raise CodegenError(f"two artefacts want the same file '{art.path}'", str(folder / art.path))
+        seen.add(art.path)
+        path = folder / art.path
+        text = art.text
+        if path.exists():
+            old = path.read_text(encoding="utf-8")
+            if not force and not owned(art.path, old):
+                why = ("its generated part was edited by hand" if art.path in manifest
+                       else "it was not written by the generator")
+                problems.append(Diagnostic(str(path), 1, "error",
+                                           f"refusing to overwrite: {why}; move hand-written code into a "
+                                           "'# region user: <id>' block or rerun with --force"))
+                continue
+            try:
+                text, orphans = fill_regions(text, parse_regions(old))
+            except RegionError as exc:
+                if not force:
+                    problems.append(Diagnostic(str(path), 1, "error", f"unbalanced user-code regions: {exc}"))
+                    continue
+                orphans = {}
+            orphan(path, art.path, orphans)
+            if text == old:
+                result.unchanged.append(str(path))
+            else:
+                writes.append((path, text))
+        else:
+            writes.append((path, text))
+        result.files.append(str(path))
+        new_manifest[art.path] = {"target": art.target, "sha256": generated_hash(art.text)}
+
+    removals: list[Path] = []
+    for rel, entry in sorted(manifest.items()):
+        if entry.get("target") not in run or rel in seen:
+            continue
+        path = folder / rel
+        if path.exists():
+            old = path.read_text(encoding="utf-8")
+            if not force and not owned(rel, old):
+                problems.append(Diagnostic(str(path), 1, "error",
+                                           "refusing to remove a file no longer generated: its generated part "
+                                           "was edited by hand; move it away or rerun with --force"))
+                continue
+            try:
+                orphan(path, rel, {k: v for k, v in parse_regions(old).items() if v.strip()})
+            except RegionError:
+                pass
+            removals.append(path)
+    if problems:
+        raise CodegenError(f"{len(problems)} file(s) refused", problems[0].file, 1, diagnostics=problems)
+
+    for path, text in writes:
+        write_atomic(path, text.encode("utf-8"))
+        result.written.append(str(path))
+    for opath, text in sorted(orphan_writes.items()):
+        write_atomic(opath, text.encode("utf-8"))
+        result.orphaned.append(str(opath))
+    for path in removals:
+        os.unlink(path)
+        result.removed.append(str(path))
+        parent = path.parent
+        while parent != folder and parent.is_dir() and not any(parent.iterdir()):
+            parent.rmdir()
+            parent = parent.parent
+    mtext = _manifest_text(new_manifest)
+    mpath = folder / MANIFEST
+    if not mpath.exists() or mpath.read_text(encoding="utf-8") != mtext:
+        write_atomic(mpath, mtext.encode("utf-8"))
+    return result

@@ -1,0 +1,54 @@
+"""The entry function of the stage: a task program to files in ``generated/``."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any
+
+from highlap_mde.codegen.engine import Artefact, GenerationResult, target, targets, write_artefacts
+from highlap_mde.errors import CodegenError
+
+__all__ = ["generate", "load_program"]
+
+
+def load_program(path: str | os.PathLike[str]) -> Any:
+    """Load a ``*.tasks.xmi`` (its assembly, plan and library resolve beside it)."""
+    from highlap_mde.model.resource import ModelSet
+
+    return ModelSet().load(path, expected="task.TaskProgram")
+
+
+def generate(program: Any, output: str | os.PathLike[str], names: list[str] | tuple[str, ...] | None = None,
+             force: bool = False, source: str | None = None) -> GenerationResult:
+    """Generate the targets ``names`` (the defaults when None) for ``program`` (a
+    TaskProgram or the path of its ``*.tasks.xmi``) below the folder ``output``.
+
+    Each target writes into ``output/<folder>`` (the program's name; ``metamodel``
+    for the class diagram). ``source`` is the model file named in the headers.
+    """
+    from highlap_mde.codegen.targets import DEFAULT_TARGETS
+
+    if isinstance(program, str | os.PathLike):
+        source = source or Path(program).name
+        program = load_program(program)
+    if program.eClass.name != "TaskProgram":
+        raise CodegenError(f"expected a task.TaskProgram, got {program.eClass.name}")
+    if source is None:
+        resource = program.eResource
+        source = Path(resource.uri.plain).name if resource is not None else f"{program.name}.tasks.xmi"
+    chosen = list(names) if names else list(DEFAULT_TARGETS)
+    unknown = [n for n in chosen if n not in targets()]
+    if unknown:
+        raise CodegenError(f"unknown target(s) {', '.join(unknown)}; the targets are: {', '.join(targets())}")
+    by_folder: dict[str, tuple[list[Artefact], list[str]]] = {}
+    for name in dict.fromkeys(chosen):
+        gen = target(name)
+        folder = gen.folder(program)
+        arts, run = by_folder.setdefault(folder, ([], []))
+        arts.extend(gen.artefacts(program, source))
+        run.append(name)
+    result = GenerationResult()
+    for folder, (arts, run) in sorted(by_folder.items()):
+        result.merge(write_artefacts(Path(output) / folder, arts, run, force=force))
+    return result

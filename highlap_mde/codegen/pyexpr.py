@@ -1,0 +1,102 @@
+"""Model elements as Python source text: frames, values, conditions.
+
+These functions are the jinja filters of the Python targets (registered in
+:mod:`highlap_mde.codegen.templates`). Output is deterministic: floats use
+Python's shortest round-trip ``repr``.
+"""
+
+from __future__ import annotations
+
+import re
+from typing import Any
+
+from highlap_mde.errors import CodegenError
+from highlap_mde.runtime.conditions import STATE_LITERALS
+from highlap_mde.runtime.program import COMPUTED_FRAMES
+
+__all__ = ["pyfloat", "pyframe", "pystr", "pycondition", "slug", "frame_values", "Names"]
+
+
+def pyfloat(value: Any) -> str:
+    """A float literal (``-0.0`` printed as ``0.0``)."""
+    v = float(value)
+    if v == 0.0:
+        v = 0.0
+    return repr(v)
+
+
+def frame_values(f: Any) -> tuple[float, ...]:
+    """(x, y, z, qw, qx, qy, qz) of a model ``assembly.Frame``."""
+    return tuple(float(getattr(f, a)) for a in ("x", "y", "z", "qw", "qx", "qy", "qz"))
+
+
+def pyframe(f: Any) -> str:
+    """``Frame(x, y, z, qw, qx, qy, qz)`` of a model frame (identity when None)."""
+    if f is None:
+        return "IDENTITY"
+    return "Frame(" + ", ".join(pyfloat(v) for v in frame_values(f)) + ")"
+
+
+def pystr(value: Any) -> str:
+    """A double-quoted Python string literal."""
+    s = str(value).replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n")
+    return f'"{s}"'
+
+
+def slug(value: Any) -> str:
+    """A lower-case Python identifier from a name (``RT_2 Spacer1`` -> ``rt_2_spacer1``)."""
+    s = re.sub(r"[^0-9a-zA-Z]+", "_", str(value)).strip("_").lower()
+    return s if s and not s[0].isdigit() else f"_{s}"
+
+
+class Names:
+    """The frame and parameter names of a task, to resolve a comparison's value."""
+
+    def __init__(self, frames: set[str], parameters: set[str]) -> None:
+        self.frames = frames
+        self.parameters = parameters
+
+
+def _value(value: str, names: Names, where: Any) -> str:
+    if value in STATE_LITERALS:
+        return pystr(value)
+    if value in names.frames or value in COMPUTED_FRAMES:
+        return f"frame({pystr(value)})"
+    if value in names.parameters:
+        return f"param({pystr(value)})"
+    try:
+        return pyfloat(float(value))
+    except ValueError:
+        from highlap_mde.model.resource import location
+
+        file, line, path = location(where)
+        raise CodegenError(f"the value '{value}' is neither a state, a frame nor a parameter of the task, "
+                           "nor a number; bind it in the task or fix the condition", file, line, path) from None
+
+
+_OPS = {"eq": "==", "ne": "!=", "lt": "<", "le": "<=", "gt": ">", "ge": ">="}
+
+
+def pycondition(cond: Any, names: Names, indent: int = 4) -> str:
+    """A model ``task.Condition`` as a runtime expression (``all_of(...)`` over
+    comparisons such as ``Ef("gripper") >= param("epsilon")``), one term per line."""
+    pad = " " * indent
+    kind = cond.eClass.name
+    if kind == "Comparison":
+        sensor = cond.sensor
+        if sensor is None:
+            from highlap_mde.model.resource import location
+
+            file, line, path = location(cond)
+            raise CodegenError("a comparison names no sensor; set its sensor", file, line, path)
+        skind = sensor.kind.name
+        extra = "" if sensor.name == skind else f", sensor={pystr(sensor.name)}"
+        op = cond.operator.name if cond.operator is not None else "eq"
+        return f"{skind}({pystr(cond.property)}{extra}) {_OPS[op]} {_value(str(cond.value), names, cond)}"
+    if kind in ("And", "Or"):
+        fn = "all_of" if kind == "And" else "any_of"
+        inner = ",\n".join(pad + "    " + pycondition(o, names, indent + 4) for o in cond.operands)
+        return f"{fn}(\n{inner},\n{pad})"
+    if kind == "Not":
+        return f"not_({pycondition(cond.operand, names, indent)})"
+    raise CodegenError(f"unknown condition class {kind}")

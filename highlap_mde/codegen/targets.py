@@ -1,0 +1,205 @@
+"""The built-in targets, registered by name.
+
+* ``python_controller`` — a Python package per task program: one module per robot
+  task, ``controller.py`` with ``run(robot) -> report``;
+* ``validation_tests`` — pytest modules checking the task model's invariants and
+  running each task on the kinematic test robot;
+* ``class_diagram`` — the metamodel as PlantUML and DOT (and SVG where ``dot`` is
+  installed): Fig. 4 for the current metamodel;
+* ``task_report`` and ``andor_dot`` — the Table II report and the AND/OR graph,
+  rendered by the transform and planning stages' own functions when present.
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+from typing import Any
+
+from highlap_mde.codegen.context import TaskContext, program_context
+from highlap_mde.codegen.engine import Artefact, Generator, Task, register
+
+__all__ = ["PythonController", "ValidationTests", "ClassDiagram", "DEFAULT_TARGETS"]
+
+#: the targets ``highlap generate`` runs when none is named
+DEFAULT_TARGETS: tuple[str, ...] = ("python_controller", "validation_tests")
+
+
+class _ProgramGenerator(Generator):
+    def context(self, root: Any, source: str) -> dict[str, Any]:
+        ctx = super().context(root, source)
+        ctx.update(program_context(root))
+        assembly = root.assembly
+        ctx["tools"] = [(str(t.name), t.kind.name) for t in assembly.tools] if assembly is not None else []
+        return ctx
+
+
+class _TaskModule(Task):
+    template_name = "task.py.j2"
+
+    def elements(self, root: Any) -> list[Any]:
+        return list(root.tasks)
+
+    def artefacts(self, root: Any, **context: Any) -> Any:
+        tasks: list[TaskContext] = context["tasks"]
+        for t in tasks:
+            yield Artefact(f"{t.module}.py", self.render(t, **context), self.generator.target)
+
+    def create_template_context(self, element: Any, **context: Any) -> dict[str, Any]:
+        return {**context, "t": element}
+
+
+class _Single(Task):
+    path = ""
+
+    def artefacts(self, root: Any, **context: Any) -> Any:
+        yield Artefact(self.path, self.render(root, **context), self.generator.target)
+
+
+class _Controller(_Single):
+    template_name = "controller.py.j2"
+    path = "controller.py"
+
+
+class _PackageInit(_Single):
+    template_name = "__init__.py.j2"
+    path = "__init__.py"
+
+
+class PythonController(_ProgramGenerator):
+    target = "python_controller"
+    description = "Python controllers: one module per robot task and controller.py"
+    tasks = (_PackageInit, _TaskModule, _Controller)
+
+
+class _TestsInit(_Single):
+    template_name = "__init__.py.j2"
+    path = "tests/__init__.py"
+
+
+class _TestModule(_Single):
+    template_name = "test_tasks.py.j2"
+
+    def artefacts(self, root: Any, **context: Any) -> Any:
+        # a unique basename, so that pytest never confuses two programs' tests
+        yield Artefact(f"tests/test_{context['package']}_tasks.py", self.render(root, **context),
+                       self.generator.target)
+
+
+class ValidationTests(_ProgramGenerator):
+    target = "validation_tests"
+    description = "model-validation tests run by pytest"
+    tasks = (_TestsInit, _TestModule)
+
+
+def _metamodel_context() -> dict[str, Any]:
+    from highlap_mde.model.metamodel import metamodel
+
+    mm = metamodel()
+    packages = []
+    for pkg in mm.packages():
+        classes, enums = [], []
+        for c in pkg.epackage.eClassifiers:
+            if c.eClass.name == "EEnum":
+                enums.append({"name": c.name, "literals": [lit.name for lit in c.eLiterals]})
+                continue
+            if c.eClass.name != "EClass":
+                continue
+            attrs, refs = [], []
+            for f in c.eStructuralFeatures:
+                upper = "*" if f.upperBound < 0 else str(f.upperBound)
+                mult = f"[{f.lowerBound}..{upper}]"
+                tname = f.eType.name if f.eType is not None else "?"
+                if f.eClass.name == "EAttribute":
+                    attrs.append({"name": f.name, "type": tname, "mult": mult})
+                else:
+                    target_pkg = f.eType.ePackage.name if f.eType is not None else pkg.name
+                    refs.append({"name": f.name, "target": f"{target_pkg}.{tname}", "mult": mult,
+                                 "containment": bool(f.containment)})
+            packages_super = [f"{s.ePackage.name}.{s.name}" for s in c.eSuperTypes]
+            classes.append({"name": c.name, "qualified": f"{pkg.name}.{c.name}", "abstract": bool(c.abstract),
+                            "attributes": attrs, "references": refs, "supertypes": packages_super})
+        packages.append({"name": pkg.name, "nsURI": pkg.nsURI, "classes": classes, "enums": enums})
+    return {"packages": packages}
+
+
+class _Diagram(Task):
+    element_type = "metamodel"
+
+    def artefacts(self, root: Any, **context: Any) -> Any:
+        yield Artefact(self.path, self.render(root, **context), self.generator.target)
+
+    path = ""
+
+
+class _PlantUml(_Diagram):
+    template_name = "metamodel.puml.j2"
+    path = "metamodel.puml"
+
+
+class _Dot(_Diagram):
+    template_name = "metamodel.dot.j2"
+    path = "metamodel.dot"
+
+
+class ClassDiagram(Generator):
+    target = "class_diagram"
+    description = "class diagram of the metamodel (PlantUML, DOT, SVG with graphviz)"
+    tasks = (_PlantUml, _Dot)
+
+    def folder(self, root: Any) -> str:
+        return "metamodel"
+
+    def context(self, root: Any, source: str) -> dict[str, Any]:
+        ctx = super().context(root, source)
+        ctx["source"] = "metamodel/*.ecore"
+        ctx.update(_metamodel_context())
+        return ctx
+
+    def artefacts(self, root: Any, source: str) -> list[Artefact]:
+        out = super().artefacts(root, source)
+        dot = shutil.which("dot")
+        if dot:
+            text = next(a.text for a in out if a.path == "metamodel.dot")
+            svg = subprocess.run([dot, "-Tsvg"], input=text, capture_output=True, text=True, check=True).stdout
+            out.append(Artefact("metamodel.svg", svg, self.target))
+        return out
+
+
+register("python_controller", PythonController)
+register("validation_tests", ValidationTests)
+register("class_diagram", ClassDiagram)
+
+
+class _Report(Task):
+    """The Table II report, rendered by the transform stage's own function (one implementation)."""
+
+    fmt = "md"
+
+    def artefacts(self, root: Any, **context: Any) -> Any:
+        from highlap_mde.transform.report import render_report
+
+        yield Artefact(f"{context['package']}.tasks.{self.fmt}", render_report(root, self.fmt), self.generator.target)
+
+
+class _ReportHtml(_Report):
+    fmt = "html"
+
+
+class TaskReport(_ProgramGenerator):
+    target = "task_report"
+    description = "the robot tasks and their skill primitives as Table II (Markdown and HTML)"
+    tasks = (_Report, _ReportHtml)
+
+
+def _report_available() -> bool:
+    try:
+        from highlap_mde.transform.report import render_report  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+if _report_available():
+    register("task_report", TaskReport)
+    DEFAULT_TARGETS = (*DEFAULT_TARGETS, "task_report")
