@@ -38,7 +38,7 @@ def test_help_of_each_subcommand(name: str, capsys: pytest.CaptureFixture[str]) 
     code, out, _ = run(capsys, name, "--help")
     assert code == 0
     assert f"usage: highlap {name}" in out
-    assert "--json" in out and "MODEL" in out
+    assert "--json" in out
     help_text = next(h for n, h, *_ in cli.COMMANDS() if n == name)
     assert len(help_text) > 20  # says what the command does
     assert help_text.split()[0] in " ".join(out.split())

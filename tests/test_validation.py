@@ -298,7 +298,7 @@ def test_a_box_without_size_is_a_semantic_error(tmp_path: Path) -> None:
                     "</components>\n</assembly:Assembly>\n")
     (d,) = validate(file)
     assert (d.line, d.path) == (4, "/components[C]/solid")
-    assert "the Box has sx 0 m; it must be positive" in d.message
+    assert "the Box has sx 0 m; it must be a length between" in d.message
 
 
 def test_several_roots_are_refused() -> None:
@@ -399,3 +399,16 @@ def test_feature_on_solid_checks_the_geometry() -> None:
 def test_non_assembly_roots_have_no_semantic_checks() -> None:
     root = ModelSet().load(MODELS / "valid" / "peg_in_block.andor.xmi")
     assert semantics.check_semantics(root) == []
+
+
+def test_sizes_are_bounded_and_huge_values_do_not_crash(monkeypatch: pytest.MonkeyPatch) -> None:
+    root = peg_model()
+    box = root.components[0].solid.operands[0]
+    box.sx = 1e-300
+    assert any("between 1 micrometre and 1000 m" in m for m in messages(root, monkeypatch))
+    box.sx = 50.0
+    found = semantics.check_semantics(root)
+    assert [(d.severity, "is this millimetres?" in d.message) for d in found] == [("warning", True)]
+    box.sx = 0.06
+    root.components[0].features[2].frame.qw = 1e308  # overflows a naive quaternion norm
+    assert any("not a proper rigid transform" in m for m in messages(root, monkeypatch))

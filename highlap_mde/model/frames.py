@@ -36,7 +36,7 @@ IDENTITY = np.eye(4)
 
 def quat_to_rot(qw: float, qx: float, qy: float, qz: float) -> np.ndarray:
     """The rotation matrix of a quaternion (normalised first; a zero quaternion is an error)."""
-    n = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+    n = math.hypot(qw, qx, qy, qz)  # hypot: no overflow for huge values
     if n == 0.0 or not math.isfinite(n):
         raise ValueError("the quaternion (qw, qx, qy, qz) is zero or not finite")
     w, x, y, z = qw / n, qx / n, qy / n, qz / n
@@ -118,7 +118,7 @@ def rigidity_error(frame: Any) -> str | None:
     values = [frame.x, frame.y, frame.z, frame.qw, frame.qx, frame.qy, frame.qz]
     if not all(math.isfinite(v) for v in values):
         return "a frame value is not a finite number"
-    n = math.sqrt(frame.qw ** 2 + frame.qx ** 2 + frame.qy ** 2 + frame.qz ** 2)
+    n = math.hypot(frame.qw, frame.qx, frame.qy, frame.qz)
     if abs(n - 1.0) > 1e-6:
         return f"the orientation quaternion has length {n:.6g}, not 1 (it must be a unit quaternion)"
     return None

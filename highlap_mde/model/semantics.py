@@ -59,6 +59,9 @@ __all__ = [
     "PRESSURE_FIT_INTERFERENCE",
     "SURFACE_TOLERANCE",
     "UNIT_TOLERANCE",
+    "MIN_SIZE",
+    "MAX_SIZE",
+    "LARGE_SIZE",
 ]
 
 ANGLE_TOLERANCE: float = math.radians(1.0)
@@ -80,6 +83,16 @@ SURFACE_TOLERANCE: float = 5e-4
 
 UNIT_TOLERANCE: float = 1e-6
 """Largest deviation of a contact normal's length from 1."""
+
+MIN_SIZE: float = 1e-6
+"""Smallest dimension (m) of a CSG primitive (1 micrometre): anything smaller is a typing
+mistake, and meshing it would degenerate."""
+
+MAX_SIZE: float = 1e3
+"""Largest dimension (m) of a CSG primitive (1 km): anything larger is a typing mistake."""
+
+LARGE_SIZE: float = 10.0
+"""A CSG dimension above this (m) gets a warning: sizes are in metres, not millimetres."""
 
 
 def _diag(obj: Any, message: str, severity: str = "error") -> Diagnostic:
@@ -173,23 +186,46 @@ def _check_components(root: Any) -> list[Diagnostic]:
                 v = getattr(f, attr)
                 if not (math.isfinite(v) and v >= 0):
                     found.append(_diag(f, f"feature '{c.name}.{f.name}' has {attr} {v:g} m; "
-                                          "sizes must be 0 or more"))
+                                          "sizes must be finite and 0 or more"))
             if f.type is not None and f.type.name in ("shaft", "hole") and not f.radius > 0:
                 found.append(_diag(f, f"the {f.type.name} '{c.name}.{f.name}' needs a positive radius (m)"))
     for obj in _all(root):
         name = obj.eClass.name
-        dims = {"Box": ("sx", "sy", "sz"), "Cylinder": ("radius", "length"), "Sphere": ("radius",)}.get(name, ())
-        for attr in dims:
+        for attr in _DIMENSIONS.get(name, ()):
             v = getattr(obj, attr)
-            if not (math.isfinite(v) and v > 0):
-                found.append(_diag(obj, f"the {name} has {attr} {v:g} m; it must be positive"))
-        if name == "MeshFile" and not obj.scale > 0:
+            if not _good_size(v):
+                found.append(_diag(obj, f"the {name} has {attr} {v:g} m; it must be a length between "
+                                        f"{MIN_SIZE * 1e6:g} micrometre and {MAX_SIZE:g} m"))
+            elif v > LARGE_SIZE:
+                found.append(_diag(obj, f"the {name} has {attr} {v:g} m: sizes are in metres (is this "
+                                        "millimetres?)", "warning"))
+        if name == "MeshFile" and not (math.isfinite(obj.scale) and obj.scale > 0):
             found.append(_diag(obj, f"the MeshFile has scale {obj.scale:g}; it must be positive"))
         if name == "PhysicalContact" and len(obj.normal) == 3:
             n = float(np.linalg.norm(np.array(list(obj.normal), dtype=float)))
             if not abs(n - 1.0) <= UNIT_TOLERANCE:
                 found.append(_diag(obj, f"the contact normal has length {n:.6g}; it must be a unit vector"))
     return found
+
+
+_DIMENSIONS = {"Box": ("sx", "sy", "sz"), "Cylinder": ("radius", "length"), "Sphere": ("radius",)}
+
+
+def _good_size(v: float) -> bool:
+    return MIN_SIZE <= v <= MAX_SIZE  # False for NaN
+
+
+def _meshable(component: Any) -> bool:
+    """Whether the component's CSG tree has proper sizes and frames (else other checks say why)."""
+    for obj in _all(component):
+        name = obj.eClass.name
+        if name == "Frame" and frames.rigidity_error(obj) is not None:
+            return False
+        if any(not _good_size(getattr(obj, a)) for a in _DIMENSIONS.get(name, ())):
+            return False
+        if name == "MeshFile" and not (math.isfinite(obj.scale) and obj.scale > 0):
+            return False
+    return True
 
 
 # --------------------------------------------------------------------------- relations and SSRs
@@ -419,8 +455,8 @@ def _check_on_solid(root: Any) -> list[Diagnostic]:
     for comp in root.components:
         if not comp.features or comp.solid is None:
             continue
-        if any(frames.rigidity_error(fr) is not None for fr in _all(comp) if fr.eClass.name == "Frame"):
-            continue  # reported by the frame check
+        if not _meshable(comp):
+            continue  # the frame and size checks report why
         try:
             mesh = _component_mesh(comp)
         except ImportError:
