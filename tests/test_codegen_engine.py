@@ -7,7 +7,13 @@ from pathlib import Path
 import pytest
 
 from highlap_mde.codegen import MANIFEST, Artefact, write_artefacts
-from highlap_mde.codegen.regions import RegionError, fill_regions, generated_hash, parse_regions, strip_regions
+from highlap_mde.codegen.regions import (
+    RegionError,
+    fill_regions,
+    generated_hash,
+    parse_regions,
+    strip_regions,
+)
 from highlap_mde.errors import CodegenError
 
 TEXT = "a = 1\n# region user: one\n# endregion\nb = 2\n# region user: two\n# endregion\n"

@@ -1,0 +1,156 @@
+"""The python_controller and validation_tests targets on a hand-built Table II program."""
+
+from __future__ import annotations
+
+import ast
+import difflib
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from codegen_models import build_program, save_program
+
+from highlap_mde.cli import main
+from highlap_mde.codegen import generate
+
+PY = [sys.executable]
+RUFF = shutil.which("ruff") or str(Path(sys.executable).with_name("ruff"))
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _tree(folder: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*"))
+            if p.is_file() and "__pycache__" not in p.parts}
+
+
+@pytest.fixture
+def demo(tmp_path: Path) -> Path:
+    tasks = save_program(tmp_path)
+    generate(tasks, tmp_path / "out")
+    return tmp_path
+
+
+def test_one_module_per_task_and_a_controller(demo: Path) -> None:
+    pkg = demo / "out" / "demo"
+    assert sorted(p.name for p in pkg.glob("*.py")) == ["__init__.py", "controller.py", "t01_rt_1.py"]
+    text = (pkg / "t01_rt_1.py").read_text()
+    assert "# Generated from demo.tasks.xmi by highlap-mde" in text
+    assert "Do not edit outside user-code regions; regenerate with `highlap generate`." in text
+    # Table II reads in it: one call per primitive, conditions over sensor readings
+    assert text.count("    Primitive(\n") == 11
+    assert 'Ef("gripper") >= param("epsilon"),' in text
+    assert 'HybridMove("assembly", Frame(0.0, 0.0, 0.13, 0.0, 1.0, 0.0, 0.0), speed=0.01),  # assembly' in text
+    assert 'successors=("Inserting peg", "Transfer hole to depart hole"),' in text
+    assert (pkg / "tests" / "test_demo_tasks.py").is_file()
+
+
+def test_generated_code_compiles_lints_and_imports_only_the_runtime(demo: Path) -> None:
+    pkg = demo / "out" / "demo"
+    files = sorted(str(p) for p in pkg.rglob("*.py"))
+    subprocess.run([*PY, "-m", "py_compile", *files], check=True)
+    lint = subprocess.run([RUFF, "check", "--no-cache", "--config", str(ROOT / "pyproject.toml"),
+                           "--config", "lint.isort.known-first-party = ['highlap_mde']", str(pkg)],
+                          capture_output=True, text=True)
+    assert lint.returncode == 0, lint.stdout + lint.stderr
+    for f in pkg.glob("*.py"):
+        for node in ast.walk(ast.parse(f.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.level == 0:
+                assert node.module == "highlap_mde.runtime" or node.module in sys.stdlib_module_names, \
+                    f"{f.name} imports {node.module}"
+            elif isinstance(node, ast.Import):
+                for alias in node.names:
+                    assert alias.name.split(".")[0] in sys.stdlib_module_names, f"{f.name} imports {alias.name}"
+
+
+def test_generating_twice_gives_identical_bytes(demo: Path, tmp_path: Path) -> None:
+    first = _tree(demo / "out")
+    result = generate(demo / "demo.tasks.xmi", demo / "out")
+    assert result.written == [] and len(result.unchanged) == len(result.files)
+    generate(demo / "demo.tasks.xmi", tmp_path / "again")
+    assert _tree(tmp_path / "again") == first
+
+
+def test_editing_epsilon_changes_exactly_the_affected_line(demo: Path) -> None:
+    module = demo / "out" / "demo" / "t01_rt_1.py"
+    before = module.read_text().splitlines()
+    save_program(demo, epsilon=3.5)
+    result = generate(demo / "demo.tasks.xmi", demo / "out")
+    # the task module and the Table II reports show epsilon; nothing else changes
+    assert sorted(Path(w).name for w in result.written) == ["demo.tasks.html", "demo.tasks.md", "t01_rt_1.py"]
+    after = module.read_text().splitlines()
+    changed = [line for line in difflib.unified_diff(before, after, lineterm="", n=0)
+               if line[:1] in "+-" and not line.startswith(("+++", "---"))]
+    assert changed == ['-    "epsilon": 2.0,  # N: contact force threshold',
+                       '+    "epsilon": 3.5,  # N: contact force threshold']
+
+
+def test_user_region_survives_a_model_edit(demo: Path) -> None:
+    module = demo / "out" / "demo" / "t01_rt_1.py"
+    module.write_text(module.read_text().replace("    # region user: after\n",
+                                                 "    # region user: after\n    report.message += ' (checked)'\n"))
+    save_program(demo, epsilon=4.0)
+    generate(demo / "demo.tasks.xmi", demo / "out")
+    text = module.read_text()
+    assert '"epsilon": 4.0' in text and "report.message += ' (checked)'" in text
+
+
+def test_generated_validation_tests_pass(demo: Path) -> None:
+    run = subprocess.run([*PY, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(demo / "out" / "demo")],
+                         capture_output=True, text=True, cwd=demo)
+    assert run.returncode == 0, run.stdout[-3000:]
+    assert "7 passed" in run.stdout
+
+
+def test_generated_validation_tests_catch_a_broken_model(tmp_path: Path) -> None:
+    prog = build_program()
+    grasp = prog.tasks[0].primitives[1]
+    grasp.sensors.remove(next(s for s in grasp.sensors if s.name == "Ep"))  # the goal reads Ep
+    far = prog.tasks[0].primitives[0].action.frame
+    far.x = 2.0  # out of reach
+    from highlap_mde.model.resource import ModelSet
+
+    ms = ModelSet()
+    ms.save(prog.assembly, tmp_path / "demo.assembly.xmi")
+    ms.save(prog, tmp_path / "demo.tasks.xmi")
+    generate(tmp_path / "demo.tasks.xmi", tmp_path / "out")
+    run = subprocess.run([*PY, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(tmp_path / "out" / "demo")],
+                         capture_output=True, text=True, cwd=tmp_path)
+    assert run.returncode == 1
+    assert "test_conditions_reference_declared_sensors" in run.stdout
+    assert "test_move_targets_are_reachable_in_the_workcell" in run.stdout
+    assert "not among the primitive's sensors" in run.stdout
+
+
+def test_controller_main_runs_on_the_kinematic_robot(demo: Path) -> None:
+    run = subprocess.run([*PY, "-m", "demo.controller"], capture_output=True, text=True, cwd=demo / "out")
+    assert run.returncode == 0, run.stderr
+    report = json.loads(run.stdout)
+    assert report["ok"] and report["tasks"][0]["primitives"][-1]["label"] == "Transfer to depart assembly"
+
+
+def test_class_diagram_of_the_metamodel(tmp_path: Path) -> None:
+    generate(save_program(tmp_path), tmp_path / "out", ["class_diagram"])
+    puml = (tmp_path / "out" / "metamodel" / "metamodel.puml").read_text()
+    assert "@startuml metamodel" in puml and "abstract class task.PrimitiveSpec" in puml
+    assert "task.PrimitiveSpec <|-- task.SkillPrimitive" in puml
+    assert 'task.RobotTask *-- "[0..*]" task.SkillPrimitive : primitives' in puml
+    dot = (tmp_path / "out" / "metamodel" / "metamodel.dot").read_text()
+    assert '"task.SkillPrimitive" -> "task.PrimitiveSpec" [arrowhead=empty];' in dot
+    if shutil.which("dot"):
+        assert (tmp_path / "out" / "metamodel" / "metamodel.svg").read_text().lstrip().startswith("<?xml")
+
+
+def test_cli_json_and_refusal(demo: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    code = main(["generate", str(demo / "demo.tasks.xmi"), "-o", str(demo / "out"), "--json"])
+    doc = json.loads(capsys.readouterr().out)
+    assert code == 0 and doc["written"] == 0 and doc["removed"] == 0 and doc["unchanged"] == len(doc["files"])
+    controller = demo / "out" / "demo" / "controller.py"
+    controller.write_text(controller.read_text().replace('NAME = "demo"', 'NAME = "mine"'))
+    code = main(["generate", str(demo / "demo.tasks.xmi"), "-o", str(demo / "out"), "--json"])
+    doc = json.loads(capsys.readouterr().out)
+    assert code == 1 and "edited by hand" in doc["diagnostics"][0]["message"]
+    assert main(["generate", str(demo / "demo.tasks.xmi"), "-o", str(demo / "out"), "--force"]) == 0
+    assert 'NAME = "demo"' in controller.read_text()
