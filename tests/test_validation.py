@@ -412,3 +412,24 @@ def test_sizes_are_bounded_and_huge_values_do_not_crash(monkeypatch: pytest.Monk
     box.sx = 0.06
     root.components[0].features[2].frame.qw = 1e308  # overflows a naive quaternion norm
     assert any("not a proper rigid transform" in m for m in messages(root, monkeypatch))
+
+
+def test_unconnected_components_and_subassemblies_are_warnings(tmp_path: Path,
+                                                               capsys: pytest.CaptureFixture[str]) -> None:
+    text = (MODELS / "valid" / "blocks_on_plate.assembly.xmi").read_text()
+    second = ('  <relations p="Plate" q="BlockB">\n'
+              '    <ssrs xmi:id="Plate.Top-against-BlockB.Bottom" featureP="Plate.Top" featureQ="BlockB.Bottom" '
+              'type="against"/>\n  </relations>\n')
+    assert second in text
+    text = text.replace(second, "")
+    file = tmp_path / "loose.assembly.xmi"
+    file.write_text(text)
+    lines = text.splitlines()
+    top = next(n for n, line in enumerate(lines, 1) if '<hierarchy name="all"' in line)
+    found = validate(file)
+    assert [(d.severity, d.line) for d in found] == [("warning", 2), ("warning", top)]
+    assert "2 unconnected groups {Plate, BlockA}; {BlockB}" in found[0].message
+    assert "the subassembly 'all' is not connected" in found[1].message
+    code = main(["validate", "--json", str(file)])
+    document = json.loads(capsys.readouterr().out)
+    assert code == 0 and document["ok"] is True and len(document["diagnostics"]) == 2

@@ -119,6 +119,7 @@ def check_semantics(root: Any) -> list[Diagnostic]:
     found += _check_components(root)
     found += _check_relations(root)
     found += _check_hierarchy(root)
+    found += _check_connected(root)
     found += _check_on_solid(root)
     return sorted(found, key=lambda d: (d.file, d.line))
 
@@ -401,6 +402,59 @@ def _check_hierarchy(root: Any) -> list[Diagnostic]:
         return result
 
     scope(top, set())
+    return found
+
+
+# --------------------------------------------------------------------------- liaison graph
+
+
+def _groups(members: list[Any], root: Any) -> list[list[Any]]:
+    """The connected groups of ``members`` under the assembly's relations (in model order)."""
+    index = {id(c): i for i, c in enumerate(members)}
+    parent = list(range(len(members)))
+
+    def find(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    for rel in root.relations:
+        if rel.p is not None and rel.q is not None and id(rel.p) in index and id(rel.q) in index:
+            parent[find(index[id(rel.p)])] = find(index[id(rel.q)])
+    groups: dict[int, list[Any]] = {}
+    for i, c in enumerate(members):
+        groups.setdefault(find(i), []).append(c)
+    return list(groups.values())
+
+
+def _shown(groups: list[list[Any]]) -> str:
+    return "; ".join("{" + ", ".join(c.name for c in g) + "}" for g in groups)
+
+
+def _check_connected(root: Any) -> list[Diagnostic]:
+    """Warnings: the planner joins connected halves only (section III-B), so every component
+    and every subassembly of H must be connected through relations."""
+    found = []
+    groups = _groups(list(root.components), root)
+    if len(groups) > 1:
+        found.append(_diag(root, f"the relations split the assembly into {len(groups)} unconnected groups "
+                                 f"{_shown(groups)}; the planner can only join components that a relation "
+                                 "connects", "warning"))
+    if root.hierarchy is not None:
+        for sub in _all(root.hierarchy):
+            if sub.eClass.name != "Subassembly":
+                continue
+            members: dict[int, Any] = {}
+            for s in _all(sub):
+                if s.eClass.name == "Subassembly":
+                    for c in s.components:
+                        members.setdefault(id(c), c)
+            order = [c for c in root.components if id(c) in members]
+            parts = _groups(order, root)
+            if len(parts) > 1:
+                found.append(_diag(sub, f"the subassembly '{sub.name}' is not connected by relations: "
+                                        f"{_shown(parts)}; the plan cannot build it as one subtree", "warning"))
     return found
 
 
