@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from pyecore.ecore import EProxy
 
 from highlap_mde.errors import Diagnostic, TransformError
 from highlap_mde.model import frames
@@ -39,6 +40,7 @@ __all__ = [
     "oriented_ssr",
     "grasped_component",
     "plan_of",
+    "real",
 ]
 
 #: task type literal -> the name Table I (and the JSON output) uses
@@ -126,13 +128,21 @@ def plan_of(graph_or_plan: Any, rank: int = 0) -> tuple[Any, Any]:
     return graph_or_plan, graph_or_plan.plans[rank]
 
 
+def real(obj: Any) -> Any:
+    """The element itself behind a cross-document proxy (identity tests need it)."""
+    if isinstance(obj, EProxy):
+        obj.force_resolve()
+        return obj._wrapped
+    return obj
+
+
 def _component_of(feature: Any) -> Any:
-    return feature.eContainer()
+    return real(real(feature).eContainer())
 
 
 def oriented_ssr(ssr: Any, active: Sequence[Any]) -> tuple[Any, Any]:
     """(feature of the active side, feature of the passive side) of an SSR."""
-    ids = {id(c) for c in active}
+    ids = {id(real(c)) for c in active}
     if id(_component_of(ssr.featureP)) in ids:
         return ssr.featureP, ssr.featureQ
     return ssr.featureQ, ssr.featureP
@@ -167,10 +177,10 @@ def grasped_component(arc: Any) -> Any | None:
 
 
 def _screw_attached(arc: Any, assembly: Any) -> bool:
-    active = {id(c) for c in arc.active.components}
-    passive = {id(c) for c in arc.passive.components}
+    active = {id(real(c)) for c in arc.active.components}
+    passive = {id(real(c)) for c in arc.passive.components}
     for rel in assembly.relations:
-        pair = {id(rel.p), id(rel.q)}
+        pair = {id(real(rel.p)), id(real(rel.q))}
         if (pair & active) and (pair & passive):
             if any(c.attachment is not None and c.attachment.name == "screw" for c in rel.contacts):
                 return True
@@ -179,7 +189,7 @@ def _screw_attached(arc: Any, assembly: Any) -> bool:
 
 def _missing_tool(arc: Any, name: str, assembly: Any) -> TransformError:
     component = arc.active.components[0]
-    file, line, path = location(component)
+    file, line, path = location(real(component))
     tools = ", ".join(t.name for t in assembly.tools) or "none defined: add a Tool to the assembly"
     names = ", ".join(c.name for c in arc.active.components)
     return TransformError(

@@ -38,7 +38,7 @@ from highlap_mde.errors import Diagnostic, TransformError
 from highlap_mde.model import frames
 from highlap_mde.model.metamodel import metamodel
 from highlap_mde.model.resource import location
-from highlap_mde.transform.classify import TransformWarning, oriented_ssr
+from highlap_mde.transform.classify import TransformWarning, oriented_ssr, real
 from highlap_mde.transform.expressions import comparisons, copy_condition
 from highlap_mde.transform.geometry import axis_segment, feature_matrix, orthonormal_to, world_points
 from highlap_mde.transform.library import load_library, template_for
@@ -112,7 +112,7 @@ def grasp_pose(component: Any, d: np.ndarray, tool: Any, depth: float,
     x = np.cross(y, z)
     if best is not None and tool is not None and tool.kind is not None and tool.kind.name != "screw_driver" \
             and best[0] > float(tool.maxOpening) + 1e-9 and diagnostics is not None:
-        file, line, path = location(component)
+        file, line, path = location(real(component))
         diagnostics.append(Diagnostic(file, line, "warning",
                                       f"{component.name} is {best[0]:.4g} m wide across the jaws, more than "
                                       f"the largest opening {float(tool.maxOpening):.4g} m of {tool.name}", path))
@@ -364,6 +364,10 @@ class _Binder:
 
         sp.start = copy_condition(pt.start, self.sensor, values)
         sp.goal = copy_condition(pt.goal, self.sensor, values)
+        if k is not None:
+            for cond in (sp.start, sp.goal):
+                for c in comparisons(cond):
+                    c.property = _subst(c.property, k)
         sp.centreOfCompliance = pt.centreOfCompliance
         if pt.centreOfComplianceFrame is not None:
             sp.centreOfComplianceFrame = _frame(frames.to_matrix(pt.centreOfComplianceFrame))
@@ -425,7 +429,7 @@ class _Binder:
         assembly = task.eContainer().assembly
         tool = next((t for t in assembly.tools if t.kind is kind), None)
         if tool is None:
-            file, line, path = location(task.active[0])
+            file, line, path = location(real(task.active[0]))
             message = (f"{task.name} ({_type(task)}) needs a {kind.name} tool for '{pt.label}', but the assembly "
                        f"defines none: add a Tool of kind {kind.name} to the assembly's tools")
             if kind.name == "screw_driver":
@@ -447,7 +451,7 @@ class _Binder:
             for cond in (sp.start, sp.goal):
                 for c in comparisons(cond):
                     if c.value not in known and not _NUMBER.match(str(c.value)):
-                        file, line, path = location(sp.template)
+                        file, line, path = location(real(sp.template))
                         self.warn(Diagnostic(file, line, "warning",
                                              f"{self.task.name}: primitive '{sp.label}' compares with "
                                              f"'{c.value}', which is no state, frame or parameter of the task",

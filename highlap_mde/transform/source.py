@@ -3,6 +3,7 @@ the planner runs first) or a saved plan, and where their outputs go."""
 
 from __future__ import annotations
 
+import importlib
 import os
 from collections.abc import Callable
 from pathlib import Path
@@ -49,9 +50,13 @@ def load_plan(path: str | os.PathLike[str], models: ModelSet,
     if errors:
         raise ValidationError(f"{path}: {len(errors)} error(s)", str(path), errors[0].line, diagnostics=diagnostics)
     try:
-        from highlap_mde.planning import plan
+        planning = importlib.import_module("highlap_mde.planning")
     except ImportError as exc:  # the planner stage is built separately
         raise TransformError(f"cannot plan {path}: the planner is not available ({exc}); "
                              "pass a saved plan (*.andor.xmi) instead", str(path)) from exc
+    plan = planning.__dict__.get("plan")
+    if plan is None:
+        raise TransformError(f"cannot plan {path}: the planner has no entry point plan(); "
+                             "pass a saved plan (*.andor.xmi) instead", str(path))
     log(f"planning {path} ...")
     return plan(root), True
