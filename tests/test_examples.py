@@ -286,3 +286,19 @@ def test_motor_has_the_fig6_relations(motor: Any) -> None:
     rel = next(r for r in motor.relations if {r.p.name, r.q.name} == {"crank", "case_right"})
     assert {_ssr_text(s) for s in rel.ssrs} == MOTOR_SSRS
     assert all(f.name == f.name.lower() for c in motor.components for f in c.features)
+
+
+def test_cranfield_collars_fix_the_order(cranfield: Any) -> None:
+    """The pegs' collars cannot pass the counterbored holes above them: the spacing piece
+    comes after Spacer1 and Spacer2, the pendulum after the axis, Sideplate2 after every peg."""
+    by = {c.name: c for c in cranfield.components}
+    up = np.array([0.0, 0.0, 1.0])
+    blocked = [("Spacer1", "SpacingPiece"), ("Spacer2", "SpacingPiece"), ("Axis", "Pendulum"),
+               ("Spacer3", "Sideplate2"), ("Spacer4", "Sideplate2"), ("Axis", "Sideplate2")]
+    for peg, above in blocked:
+        hit = max(_overlap(by[above], by[peg], t * up) for t in np.linspace(0.5e-3, 30e-3, 60))
+        assert hit > OVERLAP_TOLERANCE, (peg, "leaves upward through", above)
+    # while each upper part alone lifts off freely
+    for peg, above in blocked:
+        for t in np.linspace(0.0, 30e-3, 31):
+            assert _overlap(by[peg], by[above], t * up) <= OVERLAP_TOLERANCE, (above, "cannot lift off", peg)

@@ -199,6 +199,8 @@ class _Built:
 
     manifold: Manifold
     prism_axes: list[np.ndarray] = field(default_factory=list)
+    # memo of _prism(): unset, None (not a prism) or (axis, extent, centre)
+    prism_memo: Any = field(default=False, repr=False)
 
 
 def _build(solid: Any, parent: np.ndarray, positive: bool, base_dir: Path | None) -> _Built:
@@ -453,6 +455,9 @@ def _subtract_all(piece: Manifold, cutters: list[_Built]) -> list[Manifold]:
     if not hits:
         return [piece]
     cells = _cells(piece, hits)
+    # the widest cutter first: a counterbore then leaves its narrower bore only the
+    # material above it to split
+    hits.sort(key=_cross_section, reverse=True)
     out: list[Manifold] = []
     for cell in cells:
         current = [cell]
@@ -468,9 +473,26 @@ def _subtract_all(piece: Manifold, cutters: list[_Built]) -> list[Manifold]:
     return [m for m in out if _volume(m) > _EMPTY_VOLUME]
 
 
+def _cross_section(cutter: _Built) -> float:
+    """The cross-section area (m^2) of a prism cutter, else its volume to the power 2/3."""
+    prism = _prism(cutter)
+    if prism is None:
+        return _volume(cutter.manifold) ** (2.0 / 3.0)
+    d = prism[0]
+    u, v = _basis(d)
+    verts = to_trimesh(cutter.manifold).vertices
+    return _hull_area(np.column_stack([verts @ u, verts @ v]))
+
+
 def _prism(cutter: _Built) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     """(axis d, (s0, s1) extent along d, centre) when the cutter is a prism along one
     of its candidate axes, preferring the axis of its first candidate."""
+    if cutter.prism_memo is False:
+        cutter.prism_memo = _find_prism(cutter)
+    return cutter.prism_memo
+
+
+def _find_prism(cutter: _Built) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     verts = to_trimesh(cutter.manifold).vertices
     vol = _volume(cutter.manifold)
     for axis in cutter.prism_axes:
@@ -525,7 +547,8 @@ def _hull_area(pts: np.ndarray) -> float:
 
 def _cells(piece: Manifold, hits: list[_Built]) -> list[Manifold]:
     """Split a convex piece by the bisector planes of parallel prism cutters, so each
-    cell holds one of them; any other combination leaves the piece whole."""
+    cell holds the cutters of one axis (a bore and its counterbore share one); any
+    other combination leaves the piece whole."""
     if len(hits) < 2:
         return [piece]
     prisms = [_prism(h) for h in hits]
@@ -534,7 +557,13 @@ def _cells(piece: Manifold, hits: list[_Built]) -> list[Manifold]:
     d0 = prisms[0][0]  # type: ignore[index]
     if any(abs(abs(float(np.dot(p[0], d0))) - 1.0) > 1e-9 for p in prisms):  # type: ignore[index]
         return [piece]
-    centres = [p[2] - np.dot(p[2], d0) * d0 for p in prisms]  # type: ignore[index]
+    centres: list[np.ndarray] = []
+    for p in prisms:
+        c = p[2] - np.dot(p[2], d0) * d0  # type: ignore[index]
+        if all(np.linalg.norm(c - o) > 1e-9 for o in centres):
+            centres.append(c)
+    if len(centres) < 2:
+        return [piece]
     cells: list[Manifold] = []
     for i, ci in enumerate(centres):
         cell = piece
@@ -542,10 +571,7 @@ def _cells(piece: Manifold, hits: list[_Built]) -> list[Manifold]:
             if i == j:
                 continue
             n = ci - cj
-            dist = float(np.linalg.norm(n))
-            if dist < 1e-12:
-                return [piece]
-            n /= dist
+            n /= float(np.linalg.norm(n))
             cell = cell.trim_by_plane(n.tolist(), float(np.dot(n, (ci + cj) / 2.0)))
             if cell.is_empty():
                 break
@@ -577,20 +603,27 @@ def _convex_minus(piece: Manifold, cutter: _Built) -> list[Manifold]:
     poly = _hull_2d(np.column_stack([verts @ u, verts @ v]))
     c2 = poly.mean(axis=0)
     c3 = c2[0] * u + c2[1] * v
-    ring = [p[0] * u + p[1] * v for p in poly]
-    for k in range(len(ring)):
-        a, b = ring[k], ring[(k + 1) % len(ring)]
-        n1 = np.cross(d, a - c3)
-        n1 /= np.linalg.norm(n1)
-        n2 = -np.cross(d, b - c3)
-        n2 /= np.linalg.norm(n2)
-        n3 = np.cross(b - a, d)
-        n3 /= np.linalg.norm(n3)
-        w = mid.trim_by_plane(n3.tolist(), float(np.dot(n3, a)))
+    a2 = poly - c2
+    b2 = np.roll(poly, -1, axis=0) - c2
+
+    def rot(w: np.ndarray) -> np.ndarray:  # d x w for in-plane w, in (u, v) coordinates
+        return np.column_stack([-w[:, 1], w[:, 0]])
+
+    def unit3(w: np.ndarray) -> np.ndarray:  # (u, v) coordinates to unit world vectors
+        w = w / np.linalg.norm(w, axis=1)[:, None]
+        return np.outer(w[:, 0], u) + np.outer(w[:, 1], v)
+
+    n1s = unit3(rot(a2))  # keep the side of a toward b (counter-clockwise about d)
+    n2s = unit3(-rot(b2))  # keep the side of b toward a
+    n3s = unit3(-rot(b2 - a2))  # outward normal of the edge a -> b
+    points = np.outer(poly[:, 0], u) + np.outer(poly[:, 1], v)
+    for k in range(len(poly)):
+        n1, n2, n3 = n1s[k], n2s[k], n3s[k]
+        w = mid.trim_by_plane(n3.tolist(), float(n3 @ points[k]))
         if _volume(w) <= _EMPTY_VOLUME:
             continue
-        w = w.trim_by_plane(n1.tolist(), float(np.dot(n1, c3)))
-        w = w.trim_by_plane(n2.tolist(), float(np.dot(n2, c3)))
+        w = w.trim_by_plane(n1.tolist(), float(n1 @ c3))
+        w = w.trim_by_plane(n2.tolist(), float(n2 @ c3))
         if _volume(w) > _EMPTY_VOLUME:
             out.append(w)
     return out
