@@ -1,0 +1,196 @@
+"""Geometric feasibility (section III-B): collision-free sweeps of one half from the other.
+
+The moving half translates along the depart direction ``d`` (unit, world frame of
+the assembled product) until it is beyond the other half. The volume a convex
+piece sweeps under a translation is the convex hull of the piece at its start and
+end poses, so a sweep test is one convex-versus-convex FCL query (GJK) per pair of
+pieces whose bounding boxes overlap -- exact, with no sampled poses and no
+continuous collision (whose mesh variants can miss contacts).
+
+Touching is not colliding: every moving piece is first offset inward by
+:data:`SHRINK` (10 micrometres, by moving its facet planes, not by scaling), so
+faces in contact at the start, or sliding along each other, keep a gap of SHRINK.
+A clearance of 0.05 mm is therefore never a false collision, and an
+interpenetration deeper than SHRINK is always found.
+
+A half sweeps free iff each of its components sweeps free of each component of
+the other half (the swept volume of a set is the union of the swept volumes of its
+parts), so the checks are cached per (moving component, fixed component,
+direction) and shared by every cut. The sweep length is the extent of the whole
+assembly along ``d`` plus :data:`MARGIN`, which clears any half.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import fcl
+import numpy as np
+import trimesh
+from scipy.spatial import ConvexHull, HalfspaceIntersection
+
+__all__ = ["SweepChecker", "Piece", "shrink_convex", "SHRINK", "MARGIN"]
+
+#: inward offset (m) of moving pieces: touching contacts are not collisions
+SHRINK = 1e-5
+#: extra sweep length (m) beyond the assembly's extent
+MARGIN = 1e-3
+
+
+@dataclass
+class Piece:
+    """A convex piece: its vertices (world, m), bounding box and FCL object."""
+
+    vertices: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    obj: Any
+
+
+def _fcl_convex(points: np.ndarray) -> Any:
+    hull = ConvexHull(points)
+    used = np.unique(hull.simplices)
+    remap = np.full(len(points), -1)
+    remap[used] = np.arange(len(used))
+    verts = np.asarray(points, float)[used]
+    tri = remap[hull.simplices]
+    # orient every triangle outward (qhull's facet normals point out)
+    a, b, c = verts[tri[:, 0]], verts[tri[:, 1]], verts[tri[:, 2]]
+    flip = np.einsum("ij,ij->i", np.cross(b - a, c - a), hull.equations[:, :3]) < 0
+    tri[flip] = tri[flip][:, [0, 2, 1]]
+    faces = np.hstack([np.full((len(tri), 1), 3), tri]).ravel()
+    geom = fcl.Convex(verts, len(tri), faces.astype(np.int64))
+    return fcl.CollisionObject(geom, fcl.Transform())
+
+
+def _piece(points: np.ndarray) -> Piece:
+    pts = np.asarray(points, float)
+    return Piece(pts, pts.min(axis=0), pts.max(axis=0), _fcl_convex(pts))
+
+
+def shrink_convex(vertices: np.ndarray, delta: float) -> np.ndarray:
+    """The vertices of a convex polytope with every facet moved inward by ``delta`` (m).
+
+    A piece thinner than ``2 delta`` is scaled about its centroid instead."""
+    pts = np.asarray(vertices, float)
+    try:
+        hull = ConvexHull(pts)
+        eq = hull.equations.copy()  # a.x + b <= 0 inside, |a| = 1
+        eq[:, 3] += delta
+        centre = pts[hull.vertices].mean(axis=0)
+        if np.all(eq[:, :3] @ centre + eq[:, 3] < -1e-12):
+            hs = HalfspaceIntersection(eq, centre)
+            out = hs.intersections
+            if len(out) >= 4 and np.all(np.isfinite(out)):
+                return np.asarray(out)
+    except Exception:  # degenerate (flat) piece: fall through to scaling
+        pass
+    centre = pts.mean(axis=0)
+    size = float(np.max(np.linalg.norm(pts - centre, axis=1))) or 1.0
+    return centre + (pts - centre) * max(0.0, 1.0 - delta / size)
+
+
+def _collide(a: Any, b: Any) -> bool:
+    request = fcl.CollisionRequest()
+    result = fcl.CollisionResult()
+    return bool(fcl.collide(a, b, request, result))
+
+
+class SweepChecker:
+    """Sweep tests between the components of one assembly.
+
+    ``pieces[i]`` are the convex pieces of component ``i`` (world frame, m), e.g.
+    :func:`highlap_mde.geometry.csg.convex_pieces`."""
+
+    def __init__(self, pieces: Sequence[Sequence[trimesh.Trimesh | np.ndarray]], shrink: float = SHRINK,
+                 margin: float = MARGIN) -> None:
+        self.raw = [[np.asarray(p.vertices if hasattr(p, "vertices") else p, float) for p in comp]
+                    for comp in pieces]
+        self.shrink = shrink
+        self.margin = margin
+        self._fixed: dict[int, list[Piece]] = {}
+        self._shrunk: dict[int, list[np.ndarray]] = {}
+        self._swept: dict[tuple[int, tuple[float, ...]], list[Piece]] = {}
+        self._pair: dict[tuple[int, int, tuple[float, ...]], bool] = {}
+        self._start: dict[tuple[int, int], bool] = {}
+        allpts = np.vstack([v for comp in self.raw for v in comp]) if any(self.raw) else np.zeros((1, 3))
+        self._all = allpts
+        self.queries = 0
+
+    def fixed(self, i: int) -> list[Piece]:
+        out = self._fixed.get(i)
+        if out is None:
+            out = self._fixed[i] = [_piece(v) for v in self.raw[i]]
+        return out
+
+    def shrunk(self, i: int) -> list[np.ndarray]:
+        out = self._shrunk.get(i)
+        if out is None:
+            out = self._shrunk[i] = [shrink_convex(v, self.shrink) for v in self.raw[i]]
+        return out
+
+    def swept(self, i: int, d: np.ndarray) -> list[Piece]:
+        key = (i, _key(d))
+        out = self._swept.get(key)
+        if out is None:
+            proj = self._all @ d
+            out = []
+            for v in self.shrunk(i):
+                length = float(proj.max() - (v @ d).min()) + self.margin
+                out.append(_piece(np.vstack([v, v + length * d])))
+            self._swept[key] = out
+        return out
+
+    def _pieces_collide(self, moving: list[Piece], other: list[Piece]) -> bool:
+        for m in moving:
+            for o in other:
+                if np.any(m.lo > o.hi) or np.any(o.lo > m.hi):
+                    continue
+                self.queries += 1
+                if _collide(m.obj, o.obj):
+                    return True
+        return False
+
+    def cached_pairs(self) -> int:
+        """How many (moving, other, direction) sweep results are cached."""
+        return len(self._pair)
+
+    def pair_free(self, moving: int, other: int, direction: Sequence[float]) -> bool:
+        """Whether component ``moving`` sweeps along ``direction`` without hitting ``other``."""
+        d = _unit(direction)
+        key = (moving, other, _key(d))
+        hit = self._pair.get(key)
+        if hit is None:
+            hit = self._pair[key] = self._pieces_collide(self.swept(moving, d), self.fixed(other))
+        return not hit
+
+    def pair_interpenetrates(self, a: int, b: int) -> bool:
+        """Whether components ``a`` and ``b`` overlap by more than the shrink in place."""
+        key = (min(a, b), max(a, b))
+        hit = self._start.get(key)
+        if hit is None:
+            moving = [_piece(v) for v in self.shrunk(a)]
+            hit = self._start[key] = self._pieces_collide(moving, self.fixed(b))
+        return hit
+
+    def interpenetrates(self, moving: Sequence[int], other: Sequence[int]) -> bool:
+        """Whether the two halves overlap in the assembled pose (contradicting contacts)."""
+        return any(self.pair_interpenetrates(a, b) for a in moving for b in other)
+
+    def sweep_free(self, moving: Sequence[int], other: Sequence[int], direction: Sequence[float]) -> bool:
+        """Whether the half ``moving`` leaves ``other`` along ``direction`` without collision."""
+        return all(self.pair_free(a, b, direction) for a in moving for b in other)
+
+
+def _unit(d: Sequence[float]) -> np.ndarray:
+    v = np.asarray(d, float)
+    n = np.linalg.norm(v)
+    if n == 0:
+        raise ValueError("a sweep needs a non-zero direction")
+    return v / n
+
+
+def _key(d: np.ndarray) -> tuple[float, ...]:
+    return tuple(np.round(d, 9).tolist())

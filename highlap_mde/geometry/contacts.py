@@ -1,0 +1,312 @@
+"""Physical contacts PC_pq derived from the symbolic spatial relations (section III-A).
+
+Where a relation gives no contacts, each SSR yields them (world frame of the
+assembled product, metres; normals are unit vectors from c_p toward c_q):
+
+* ``against`` (face F_p on face F_q): one ``face_face`` contact whose region is the
+  overlap of the two face outlines (rectangles of width x height, or discs of the
+  given radius drawn as 16-gons) in F_p's plane; the normal is F_p's outward normal
+  (z of its frame), which points from p toward q.
+* ``fits`` (a shaft of one part in a hole of the other): the cylindrical contact
+  as :data:`FIT_NORMALS` line contacts spaced evenly around the axis, each a segment
+  on the shaft's surface over the axial overlap of shaft and hole, with the radial
+  normal (outward from the shaft into the hole's wall, negated when p holds the
+  hole). Eight normals constrain every lateral direction, so the depart space of a
+  shaft in a through hole is the axis line.
+* ``aligned`` and ``coplanar`` relate features without touching: no contact.
+
+:func:`check_contacts` then compares every derived region with the meshes: each
+vertex must lie within :data:`PROXIMITY_TOLERANCE` of both surfaces (plus the
+radial clearance of a fit). Disagreements are warnings that name the SSR: the
+symbolic model and the geometry tell different stories.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from highlap_mde.errors import Diagnostic
+from highlap_mde.model.frames import to_matrix, world_matrix
+from highlap_mde.model.resource import location
+
+__all__ = [
+    "Contact",
+    "FIT_NORMALS",
+    "DISC_SIDES",
+    "PROXIMITY_TOLERANCE",
+    "derive_contacts",
+    "relation_contacts",
+    "assembly_contacts",
+    "check_contacts",
+    "write_contacts",
+    "ssr_text",
+]
+
+#: line contacts around the axis of a fit
+FIT_NORMALS = 8
+#: sides of the polygon that stands for a disc-shaped face
+DISC_SIDES = 16
+#: how far (m) a derived contact vertex may be from either part's surface
+PROXIMITY_TOLERANCE = 2e-4
+
+
+@dataclass
+class Contact:
+    """One physical contact between components ``p`` and ``q`` (model objects).
+
+    ``region``: (k, 3) vertices, world frame, m; ``normal``: unit, p toward q;
+    ``ssr``: the spatial relation it was derived from (None for a user contact);
+    ``clearance``: radial clearance of a fit (m), 0 otherwise."""
+
+    p: Any
+    q: Any
+    region: np.ndarray
+    normal: np.ndarray
+    type: str = "face_face"
+    attachment: str = "no_attach"
+    derived: bool = True
+    ssr: Any = None
+    relation: Any = None
+    clearance: float = 0.0
+    frictionless: bool = False
+    notes: list[str] = field(default_factory=list)
+
+
+def ssr_text(ssr: Any) -> str:
+    """``"Spacer1.Shaft1 fits Sideplate1.Hole1"``."""
+    fp, fq = ssr.featureP, ssr.featureQ
+    return f"{fp.eContainer().name}.{fp.name} {ssr.type.name} {fq.eContainer().name}.{fq.name}"
+
+
+def _feature_world(feature: Any) -> np.ndarray:
+    return world_matrix(feature.eContainer(), to_matrix(feature.frame))
+
+
+def _outline(feature: Any) -> np.ndarray | None:
+    """The face outline in its own frame (k, 2), or None when it has no extent."""
+    if feature.radius and feature.radius > 0:
+        a = np.linspace(0, 2 * math.pi, DISC_SIDES, endpoint=False)
+        return np.stack([feature.radius * np.cos(a), feature.radius * np.sin(a)], axis=1)
+    if feature.width and feature.height and feature.width > 0 and feature.height > 0:
+        w, h = feature.width / 2, feature.height / 2
+        return np.array([[-w, -h], [w, -h], [w, h], [-w, h]])
+    return None
+
+
+def _clip(subject: np.ndarray, clip: np.ndarray) -> np.ndarray:
+    """Sutherland-Hodgman: the intersection of two convex polygons (counter-clockwise)."""
+
+    def ccw(poly: np.ndarray) -> np.ndarray:
+        x, y = poly[:, 0], poly[:, 1]
+        area = 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+        return poly if area >= 0 else poly[::-1]
+
+    out = list(ccw(subject))
+    clip = ccw(clip)
+    for i in range(len(clip)):
+        a, b = clip[i], clip[(i + 1) % len(clip)]
+        edge = b - a
+
+        def inside(p: np.ndarray, a: np.ndarray = a, edge: np.ndarray = edge) -> bool:
+            return bool(edge[0] * (p[1] - a[1]) - edge[1] * (p[0] - a[0]) >= -1e-12)
+
+        src, out = out, []
+        for j in range(len(src)):
+            cur, prev = src[j], src[j - 1]
+            if inside(cur):
+                if not inside(prev):
+                    out.append(_cross_point(prev, cur, a, b))
+                out.append(cur)
+            elif inside(prev):
+                out.append(_cross_point(prev, cur, a, b))
+        if not out:
+            return np.zeros((0, 2))
+    return np.array(out)
+
+
+def _cross_point(p1: np.ndarray, p2: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    d1, d2 = p2 - p1, b - a
+    den = d1[0] * d2[1] - d1[1] * d2[0]
+    if abs(den) < 1e-18:
+        return np.asarray(p2, float)
+    t = ((a[0] - p1[0]) * d2[1] - (a[1] - p1[1]) * d2[0]) / den
+    return np.asarray(p1 + t * d1, float)
+
+
+def _against(ssr: Any, relation: Any) -> list[Contact]:
+    fp, fq = ssr.featureP, ssr.featureQ
+    Mp, Mq = _feature_world(fp), _feature_world(fq)
+    normal = Mp[:3, 2] / np.linalg.norm(Mp[:3, 2])
+    notes = []
+    if float(normal @ Mq[:3, 2]) > -0.99:
+        notes.append("the two faces of an 'against' relation are not opposite")
+    op, oq = _outline(fp), _outline(fq)
+    # q's outline in p's face plane
+    if oq is not None:
+        pts = Mq[:3, :3] @ np.vstack([oq.T, np.zeros(len(oq))]) + Mq[:3, 3:4]
+        local = np.linalg.inv(Mp) @ np.vstack([pts, np.ones(pts.shape[1])])
+        oq_in_p = local[:2].T
+    else:
+        oq_in_p = None
+    if op is not None and oq_in_p is not None:
+        region2 = _clip(op, oq_in_p)
+        if len(region2) == 0:
+            notes.append("the outlines of the two faces do not overlap")
+            region2 = op
+    elif op is not None:
+        region2 = op
+    elif oq_in_p is not None:
+        region2 = oq_in_p
+    else:
+        notes.append("neither face has an extent (width x height or radius): the contact is a point")
+        region2 = np.zeros((1, 2))
+    region = (Mp @ np.vstack([region2.T, np.zeros(len(region2)), np.ones(len(region2))]))[:3].T
+    return [Contact(relation.p, relation.q, region, normal, "face_face", ssr=ssr, relation=relation,
+                    notes=notes)]
+
+
+def _fits(ssr: Any, relation: Any) -> list[Contact]:
+    fp, fq = ssr.featureP, ssr.featureQ
+    kinds = (fp.type.name, fq.type.name)
+    if kinds == ("shaft", "hole"):
+        shaft, hole, sign = fp, fq, 1.0
+    elif kinds == ("hole", "shaft"):
+        shaft, hole, sign = fq, fp, -1.0
+    else:
+        return []
+    Ms, Mh = _feature_world(shaft), _feature_world(hole)
+    axis = Ms[:3, 2] / np.linalg.norm(Ms[:3, 2])
+    origin = Ms[:3, 3]
+    notes = []
+    if abs(float(axis @ Mh[:3, 2])) < 0.999:
+        notes.append("the shaft and hole axes of a 'fits' relation are not parallel")
+    entry = Mh[:3, 3]
+    bottom = entry - (hole.length or 0.0) * Mh[:3, 2] / np.linalg.norm(Mh[:3, 2])
+    t_hole = sorted(((entry - origin) @ axis, (bottom - origin) @ axis))
+    lo, hi = max(0.0, t_hole[0]), min(shaft.length or 0.0, t_hole[1])
+    if hi <= lo + 1e-9:
+        if (shaft.length or 0) > 0 and (hole.length or 0) > 0:
+            notes.append("the shaft and the hole of a 'fits' relation do not overlap along the axis")
+        lo, hi = 0.0, max(shaft.length or 0.0, hole.length or 0.0, 1e-3)
+    radius = shaft.radius or hole.radius or 0.0
+    clearance = max(0.0, (hole.radius or radius) - radius)
+    u = Ms[:3, 0] / np.linalg.norm(Ms[:3, 0])
+    v = np.cross(axis, u)
+    out = []
+    for k in range(FIT_NORMALS):
+        a = 2 * math.pi * k / FIT_NORMALS
+        radial = math.cos(a) * u + math.sin(a) * v
+        base = origin + radius * radial
+        region = np.array([base + lo * axis, base + hi * axis])
+        out.append(Contact(relation.p, relation.q, region, sign * radial, "face_face", ssr=ssr,
+                           relation=relation, clearance=clearance, frictionless=True, notes=list(notes)))
+    return out
+
+
+def derive_contacts(relation: Any) -> list[Contact]:
+    """The contacts of one relation derived from its SSRs (none for aligned/coplanar)."""
+    out: list[Contact] = []
+    for ssr in relation.ssrs:
+        if ssr.featureP is None or ssr.featureQ is None or ssr.type is None:
+            continue
+        kind = ssr.type.name
+        if kind == "against":
+            out.extend(_against(ssr, relation))
+        elif kind == "fits":
+            out.extend(_fits(ssr, relation))
+    return out
+
+
+def _model_contacts(relation: Any) -> list[Contact]:
+    out = []
+    for pc in relation.contacts:
+        region = np.array([[pt.x, pt.y, pt.z] for pt in pc.region]).reshape(-1, 3)
+        n = np.array(list(pc.normal), float)
+        if len(n) != 3 or np.linalg.norm(n) == 0:
+            continue
+        out.append(Contact(relation.p, relation.q, region, n / np.linalg.norm(n),
+                           pc.type.name if pc.type is not None else "face_face",
+                           pc.attachment.name if pc.attachment is not None else "no_attach",
+                           derived=bool(pc.derived), relation=relation))
+    return out
+
+
+def relation_contacts(relation: Any) -> list[Contact]:
+    """The model's contacts of a relation when it gives any, else the derived ones."""
+    given = _model_contacts(relation)
+    return given if given else derive_contacts(relation)
+
+
+def assembly_contacts(assembly: Any) -> list[Contact]:
+    """Every contact of the assembly, relation by relation."""
+    return [c for r in assembly.relations for c in relation_contacts(r)]
+
+
+def check_contacts(contacts: Iterable[Contact], tolerance: float = PROXIMITY_TOLERANCE) -> list[Diagnostic]:
+    """Warnings for derived contacts whose region is not on both parts' surfaces."""
+    import trimesh
+
+    from highlap_mde.geometry.csg import component_mesh
+
+    diags: list[Diagnostic] = []
+    cache: dict[int, trimesh.proximity.ProximityQuery] = {}
+
+    def query(component: Any) -> Any:
+        q = cache.get(id(component))
+        if q is None:
+            q = cache[id(component)] = trimesh.proximity.ProximityQuery(component_mesh(component))
+        return q
+
+    reported: set[tuple[int, str]] = set()
+    for c in contacts:
+        if not c.derived or c.ssr is None:
+            continue
+        file, line, path = location(c.ssr)
+        for note in c.notes:
+            if (id(c.ssr), note) not in reported:
+                reported.add((id(c.ssr), note))
+                diags.append(Diagnostic(file, line, "warning", f"{ssr_text(c.ssr)}: {note}", path))
+        allowance = tolerance + c.clearance
+        for who in (c.p, c.q):
+            dist = np.abs(query(who).signed_distance(c.region))
+            if float(dist.max()) > allowance:
+                msg = (f"{ssr_text(c.ssr)}: the derived contact lies {float(dist.max()) * 1000:.3f} mm from the "
+                       f"surface of {who.name} (allowed {allowance * 1000:.3f} mm); check the feature frames "
+                       f"against the solid")
+                if (id(c.ssr), msg) not in reported:
+                    reported.add((id(c.ssr), msg))
+                    diags.append(Diagnostic(file, line, "warning", msg, path))
+    return diags
+
+
+def write_contacts(assembly: Any, contacts: Sequence[Contact] | None = None) -> int:
+    """Store derived contacts in the model (``derived = true``) for relations without
+    contacts, so a user sees them in Eclipse; returns the number written."""
+    from highlap_mde.model.metamodel import metamodel
+
+    mm = metamodel()
+    contacts = list(contacts) if contacts is not None else assembly_contacts(assembly)
+    written = 0
+    touched: set[int] = set()
+    for c in contacts:
+        rel = c.relation
+        if rel is None or not c.derived:
+            continue
+        if rel.contacts and id(rel) not in touched:
+            continue  # the relation has contacts already (the user's or written before)
+        touched.add(id(rel))
+        pc = mm.assembly.PhysicalContact()
+        for v in c.region:
+            pc.region.append(mm.assembly.Point(x=float(v[0]), y=float(v[1]), z=float(v[2])))
+        pc.normal.extend([float(x) + 0.0 for x in np.round(c.normal, 12)])
+        pc.type = getattr(mm.assembly.ContactType, c.type)
+        pc.attachment = getattr(mm.assembly.AttachmentType, c.attachment)
+        pc.derived = True
+        rel.contacts.append(pc)
+        written += 1
+    return written
