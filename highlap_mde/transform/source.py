@@ -35,6 +35,7 @@ def load_plan(path: str | os.PathLike[str], models: ModelSet,
               log: Callable[[str], None] = lambda _m: None) -> tuple[Any, bool]:
     """(AND/OR graph, planned here) of ``path``: a saved plan (``andor.AndOrGraph``) is
     loaded; an assembly model is validated and planned (``highlap_mde.planning.plan``)."""
+    _preload_references(Path(path), models)
     root = models.load(path)
     kind = root.eClass.name
     if kind == "AndOrGraph":
@@ -60,3 +61,25 @@ def load_plan(path: str | os.PathLike[str], models: ModelSet,
                              "pass a saved plan (*.andor.xmi) instead", str(path))
     log(f"planning {path} ...")
     return plan(root), True
+
+
+def _preload_references(path: Path, models: ModelSet) -> None:
+    """Load the models that ``path`` refers to (a plan's assembly) through
+    :meth:`ModelSet.load` first: a model that pyecore reaches only through an
+    ``href`` keeps no line numbers, and a missing tool must be reported at its line."""
+    from lxml import etree
+
+    try:
+        tree = etree.parse(str(path))
+    except (OSError, etree.XMLSyntaxError):
+        return  # ModelSet.load reports it, located
+    seen: set[Path] = set()
+    for el in tree.iter():
+        href = el.get("href") if isinstance(el.tag, str) else None
+        if not href or "#" not in href:
+            continue
+        target = (path.parent / href.split("#", 1)[0]).resolve()
+        if target in seen or target == path.resolve() or not target.is_file():
+            continue
+        seen.add(target)
+        models.load(target)
