@@ -433,3 +433,15 @@ def test_unconnected_components_and_subassemblies_are_warnings(tmp_path: Path,
     code = main(["validate", "--json", str(file)])
     document = json.loads(capsys.readouterr().out)
     assert code == 0 and document["ok"] is True and len(document["diagnostics"]) == 2
+
+
+def test_models_saved_by_eclipse_emf_validate_clean(emf: Any, tmp_path: Path) -> None:
+    """What Java EMF writes (defaults omitted, lists as elements, its own reference style)
+    passes every structural and semantic check."""
+    out = tmp_path / "emf"
+    result = emf.run(VALID, MODELS / "valid", out)
+    assert result.returncode == 0 and not result.errors, result.output
+    saved = sorted(out.rglob("*.xmi"))
+    assert len(saved) == len(VALID)
+    for path in saved:
+        assert validate(path) == [], path

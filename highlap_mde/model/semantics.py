@@ -27,13 +27,20 @@ What is checked, in the world frame of the assembled product (metres, radians):
   belongs to two sibling subassemblies and every component is one of the
   assembly's;
 * every component has its tool, a positive mass, a friction coefficient >= 0;
-  sizes are not negative, shafts and holes have a radius, CSG primitives have
-  positive dimensions; a contact normal is a unit vector; gravity has 3 values;
+  feature sizes are finite and not negative, shafts and holes have a radius, CSG
+  primitives have dimensions between :data:`MIN_SIZE` and :data:`MAX_SIZE`
+  (a warning above :data:`LARGE_SIZE`: millimetres typed as metres); a contact
+  normal is a unit vector; gravity has 3 values;
+* warnings: the relations leave the components, or the components of a
+  subassembly, in unconnected groups (the planner joins connected halves only);
 * each feature frame lies on its component's solid (within
   :data:`SURFACE_TOLERANCE`): a face has a facet of the solid in its plane with
   its outward normal within its extent, a shaft's or hole's cylinder wall is on
   the solid at the root/entry and at mid-length, an edge's midpoint is on the
   surface. The solid is meshed by :func:`highlap_mde.geometry.csg.component_mesh`.
+  The axis point of a shaft lies inside the material and that of a hole in the
+  air, so for these two the points checked are on the cylinder wall (radius r
+  from the axis), which also checks the radius and the direction of z.
 
 Other roots (AND/OR graphs, task programs) have no semantic checks here: their
 structure is all this module-level validator knows.
