@@ -11,7 +11,7 @@ import re
 from typing import Any
 
 from highlap_mde.errors import CodegenError
-from highlap_mde.runtime.conditions import STATE_LITERALS
+from highlap_mde.runtime.conditions import STATE_LITERALS, TOOL_KINDS
 from highlap_mde.runtime.program import COMPUTED_FRAMES
 
 __all__ = ["pyfloat", "pyframe", "pystr", "pycondition", "slug", "frame_values", "Names"]
@@ -58,7 +58,7 @@ class Names:
 
 
 def _value(value: str, names: Names, where: Any) -> str:
-    if value in STATE_LITERALS:
+    if value in STATE_LITERALS or value in TOOL_KINDS:
         return pystr(value)
     if value in names.frames or value in COMPUTED_FRAMES:
         return f"frame({pystr(value)})"

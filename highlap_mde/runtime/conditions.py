@@ -46,6 +46,7 @@ __all__ = [
     "OPERATORS",
     "FAILURE_TERMS",
     "STATE_LITERALS",
+    "TOOL_KINDS",
 ]
 
 #: the sensor kinds of Definition IV.1 / section V-C
@@ -56,6 +57,8 @@ OPERATORS = {"eq": "=", "ne": "≠", "lt": "<", "le": "≤", "gt": ">", "ge": "�
 FAILURE_TERMS = frozenset({("St", "TimeOut"), ("Sa", "On"), ("Sf", "On"), ("Ep", "no_peg")})
 #: the symbolic states a comparison may name
 STATE_LITERALS = frozenset({"off", "on", "interrupt", "no_peg", "TimeOk", "TimeOut", "Off", "On", "in_hole"})
+#: the tool kinds ``S_Ig(tool)`` compares with
+TOOL_KINDS = frozenset({"jaw_gripper", "multi_finger_gripper", "screw_driver"})
 
 
 @dataclass(frozen=True)

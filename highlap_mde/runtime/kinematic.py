@@ -21,7 +21,13 @@ the depart direction):
   jams, ``rim_depth`` below the entry, not deeper than the floor); a compliant
   HybridMove passes it;
 * the *floor* lies at the assembled depth of the tip (the tip height of
-  ``assembly``/``place``);
+  ``assembly``);
+* a task without a ``hole`` frame has a planar surface per guarded target: for a
+  frame ``<name>_guard`` beside ``<name>`` (``place_guard``, ``against_1_guard``) a
+  plane through the tip point of ``<name>`` that faces away from the guard and
+  blocks the tip coming from that side (within ``plane_radius``);
+* a screw driver holds the screw while it sits on the bit, and its spindle, when
+  running with the screw in the hole, raises the torque by ``screw_rate``;
 * a blocked set-point presses with ``stiffness`` times its depth behind the
   surface, along the axis; the actual pose is the set-point projected out.
 
@@ -33,7 +39,7 @@ there holds it (the jaws centre it at the TCP); opening releases it where it is.
 from __future__ import annotations
 
 from highlap_mde.runtime.geometry import TaskGeometry
-from highlap_mde.runtime.pose import Frame, Vec, add, norm, scale, sub
+from highlap_mde.runtime.pose import Frame, Vec, add, dot, norm, scale, sub
 from highlap_mde.runtime.program import TaskSpec
 from highlap_mde.runtime.robot import Readings
 
@@ -77,6 +83,9 @@ class KinematicRobot:
         self._screwing = False
         self.commands: list[str] = []
         self._located = False
+        self.tool_kinds: dict[str, str] = {}
+        self.has_hole = False
+        self.surfaces: list[tuple[Vec, Vec]] = []
 
     # ------------------------------------------------------------ protocol
     @property
@@ -90,6 +99,15 @@ class KinematicRobot:
             self.tcp = self.setpoint = task.frames["init"]
             self._started = True
         self.part = task.frames.get("grasp")
+        self.tool_kinds = dict(task.tool_kinds)
+        self.has_hole = "hole" in task.frames
+        # guarded targets: a surface through the tip point of <name>, facing away from <name>_guard
+        self.surfaces = []
+        for name, guard in sorted(task.frames.items()):
+            base = task.frames.get(name[:-len("_guard")]) if name.endswith("_guard") else None
+            if base is not None and base.distance(guard) > 0.0:
+                normal = scale(sub(base.position, guard.position), 1.0 / base.distance(guard))
+                self.surfaces.append(((base @ g.tip).position, normal))
         self.held = False
         self.in_hole = False
         self.past_rim = False
@@ -140,8 +158,12 @@ class KinematicRobot:
         self._tool_target = on
         self._tool_left = self.tool_time
         if not on:
-            self.held = False
+            if not self._screw_driver():
+                self.held = False
             self._screwing = False
+
+    def _screw_driver(self) -> bool:
+        return self.tool_kinds.get(self.tool, self.tool).startswith("screw")
 
     def change_tool(self, tool: str) -> None:
         self.commands.append(f"ChangeTool({tool})")
@@ -162,12 +184,20 @@ class KinematicRobot:
                 self._tool_left = 0.0
                 self.gripper_closed = self._tool_target
                 if self._tool_target:
-                    if "screw" in self.tool:
+                    if self._screw_driver():
                         self._screwing = True
                     elif self._between_jaws():
                         self.held = True
                         self.part = self.tcp
-        if self._screwing:
+                elif self._screw_driver():
+                    self.torque = 0.0
+                    if self.in_hole:
+                        self.held = False  # the seated screw stays; the bit leaves it
+        if self._screw_driver() and not self.held and not self.gripper_closed and self._between_jaws() \
+                and not self.in_hole:
+            self.held = True  # the screw sits on the bit
+            self.part = self.tcp
+        if self._screwing and self.in_hole:
             self.torque += self.screw_rate * self._dt
         if self._command in ("move", "hybrid"):
             self._advance(compliant=self._command == "hybrid")
@@ -218,6 +248,8 @@ class KinematicRobot:
         capture = self.capture_radius if self.capture_radius is not None else 0.75 * g.param("search_step")
         floor = g.assembled_height
         limit: float | None = None
+        if not self.has_hole:
+            return self._surfaces(sp, tip_now, tip_cmd, push)
         if self.in_hole:
             if h_cmd >= 0.0:
                 self.in_hole = self.past_rim = False
@@ -231,8 +263,6 @@ class KinematicRobot:
                 limit = floor if compliant else max(floor, -self.rim_depth)
             else:
                 limit = 0.0
-        elif floor >= 0.0 and h_cmd < floor and true_lateral <= self.plane_radius:
-            limit = floor  # a put-down: the floor is the surface itself
         if limit is None or h_cmd >= limit:
             return sp, (0.0, 0.0, 0.0)
         depth = limit - h_cmd
@@ -240,3 +270,20 @@ class KinematicRobot:
             depth = min(depth, norm(push) / self.stiffness)
         actual = sp.translated(scale(g.axis, limit - h_cmd))
         return actual, scale(g.axis, self.stiffness * depth)
+
+    def _surfaces(self, sp: Frame, tip_now: Vec, tip_cmd: Vec, push: Vec) -> tuple[Frame, Vec]:
+        """The planar surfaces of guarded targets: each blocks the tip coming from its free side."""
+        actual = sp
+        force: Vec = (0.0, 0.0, 0.0)
+        for point, normal in self.surfaces:
+            before = dot(sub(tip_now, point), normal)
+            after = dot(sub(tip_cmd, point), normal)
+            lateral = norm(sub(sub(tip_cmd, point), scale(normal, after)))
+            if before >= -1e-9 and after < 0.0 and lateral <= self.plane_radius:
+                depth = -after
+                actual = actual.translated(scale(normal, depth))
+                tip_cmd = add(tip_cmd, scale(normal, depth))
+                if norm(push) > 0.0:
+                    depth = min(depth, norm(push) / self.stiffness)
+                force = add(force, scale(normal, self.stiffness * depth))
+        return actual, force
