@@ -22,14 +22,14 @@ def ssrs_between(assembly: Any, active: set[str], passive: set[str]) -> list[Any
     return out
 
 
-def build_graph(fixture: str, arcs: list[dict[str, Any]], out_dir: Path,
+def build_graph(fixture: str | Path, arcs: list[dict[str, Any]], out_dir: Path,
                 models: ModelSet | None = None, save: bool = True) -> tuple[ModelSet, Any]:
     """An AND/OR graph whose best plan is ``arcs`` in order; each arc is a dict with
     ``active`` and ``passive`` (component names), ``lds``, ``d`` (depart direction)
     and optionally ``ssrs`` (a filter on the SSR type names)."""
     mm = metamodel()
     models = models or ModelSet()
-    asm = models.load(TASKS / fixture, expected="assembly.Assembly")
+    asm = models.load(fixture if isinstance(fixture, Path) else TASKS / fixture, expected="assembly.Assembly")
     comps = {c.name: c for c in asm.components}
     graph = mm.andor.AndOrGraph(name=asm.name, assembly=asm)
     nodes: dict[frozenset[str], Any] = {}
