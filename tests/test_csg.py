@@ -309,3 +309,15 @@ def test_intersection_volume_zero_when_touching() -> None:
     c = csg.solid_mesh(box(0.01, 0.01, 0.01, x=0.005))
     assert csg.intersection_volume(a, b) == pytest.approx(0.0, abs=1e-18)
     assert csg.intersection_volume(a, c) == pytest.approx(0.5e-6, rel=1e-9)
+
+
+def test_cache_does_not_keep_models_alive() -> None:
+    import gc
+
+    c = component(box(0.01, 0.01, 0.01))
+    csg.component_mesh(c)
+    csg.convex_pieces(c)
+    assert len(csg._CACHE) == 1
+    del c
+    gc.collect()
+    assert len(csg._CACHE) == 0

@@ -57,6 +57,7 @@ is replaced by its hull (an overfill of at most 1 - MESH_CONVEXITY of that part)
 from __future__ import annotations
 
 import math
+import weakref
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -311,7 +312,6 @@ def model_dir(obj: Any) -> Path | None:
 
 @dataclass
 class _Entry:
-    component: Any  # kept so that id(component) stays unique while cached
     local: trimesh.Trimesh
     pieces: list[trimesh.Trimesh] | None = None
     world_key: tuple[float, ...] | None = None
@@ -320,7 +320,8 @@ class _Entry:
     pieces_key: tuple[float, ...] | None = None
 
 
-_CACHE: dict[int, _Entry] = {}
+# keyed by the component object itself, weakly: an entry goes when its model does
+_CACHE: weakref.WeakKeyDictionary[Any, _Entry] = weakref.WeakKeyDictionary()
 
 
 def clear_cache(component: Any = None) -> None:
@@ -332,18 +333,18 @@ def clear_cache(component: Any = None) -> None:
     if component is None:
         _CACHE.clear()
     else:
-        _CACHE.pop(id(component), None)
+        _CACHE.pop(component, None)
 
 
 def _entry(component: Any) -> _Entry:
-    entry = _CACHE.get(id(component))
-    if entry is not None and entry.component is component:
+    entry = _CACHE.get(component)
+    if entry is not None:
         return entry
     if component.solid is None:
         raise _fail(component, f"component {component.name} has no solid; give it a CSG solid")
     local = solid_mesh(component.solid, model_dir(component))
-    entry = _Entry(component, local)
-    _CACHE[id(component)] = entry
+    entry = _Entry(local)
+    _CACHE[component] = entry
     return entry
 
 
