@@ -29,8 +29,8 @@ def _frame(mm: Any, xyz: tuple[float, float, float]) -> Any:
     return mm.assembly.Frame(x=xyz[0], y=xyz[1], z=xyz[2], **DOWN)
 
 
-def build_program(epsilon: float = 2.0) -> Any:
-    """TaskProgram 'demo' with one Peg-In-Hole task of Table II's eleven primitives."""
+def build_program(epsilon: float = 2.0, tasks: int = 1) -> Any:
+    """TaskProgram 'demo' with ``tasks`` Peg-In-Hole tasks of Table II's eleven primitives each."""
     mm = metamodel()
     A, T = mm.assembly, mm.task
     asm = A.Assembly(name="demo")
@@ -45,7 +45,15 @@ def build_program(epsilon: float = 2.0) -> Any:
         s = T.Sensor(name=kind, kind=getattr(T.SensorKind, kind))
         prog.sensors.append(s)
         sensors[kind] = s
-    task = T.RobotTask(name="RT_1", type=T.TaskType.PegInHole, tool=tool,
+    for number in range(1, tasks + 1):
+        _peg_in_hole(mm, prog, sensors, tool, peg, plate, epsilon, f"RT_{number}")
+    return prog
+
+
+def _peg_in_hole(mm: Any, prog: Any, sensors: dict[str, Any], tool: Any, peg: Any, plate: Any,
+                 epsilon: float, name: str) -> None:
+    A, T = mm.assembly, mm.task
+    task = T.RobotTask(name=name, type=T.TaskType.PegInHole, tool=tool,
                        localDepartSpace=mm.andor.LocalDepartSpace.halfline)
     task.active.append(peg)
     task.passive.append(plate)
@@ -134,7 +142,6 @@ def build_program(epsilon: float = 2.0) -> Any:
     approaching.successors.extend([inserting, departing])
     departing.successors.append(nxt)
     nxt.successors.append(approaching)
-    return prog
 
 
 def save_program(folder: Path, epsilon: float = 2.0) -> Path:
