@@ -288,6 +288,22 @@ def test_bad_solids_raise_located_errors(tmp_path: Path, solid: Any, words: str,
     assert f'xsi:type="assembly:{element}"' in lines[err.line - 1]
 
 
+def test_improper_solid_frame_is_a_located_error(tmp_path: Path) -> None:
+    comp, path = _saved(tmp_path, box(0.01, 0.01, 0.01, qw=2.0))
+    with pytest.raises(ModelError, match="unit quaternion") as info:
+        csg.component_mesh(comp)
+    assert info.value.path == "/components[Part]/solid/frame"
+    assert "<frame" in path.read_text().splitlines()[info.value.line - 1]
+
+
+def test_mesh_cutter_keeps_holes_open(tmp_path: Path) -> None:
+    trimesh.creation.cylinder(radius=0.004, height=0.05, sections=32).export(tmp_path / "pin.stl")
+    plate = boolean("Difference", box(0.04, 0.04, 0.01), A.MeshFile(path=str(tmp_path / "pin.stl")))
+    pieces = _check_pieces(plate)
+    assert len(pieces) <= 40  # found to be a prism: one wedge per side
+    assert not any(p.contains(np.array([[0.0, 0.0, 0.0]])).any() for p in pieces)
+
+
 def test_mesh_file_path_is_relative_to_the_model(tmp_path: Path) -> None:
     trimesh.creation.box(extents=(0.01, 0.01, 0.01)).export(tmp_path / "cube.stl")
     comp, _ = _saved(tmp_path, A.MeshFile(path="cube.stl"))

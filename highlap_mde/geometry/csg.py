@@ -415,7 +415,7 @@ def _pieces(solid: Any, parent: np.ndarray, positive: bool, base_dir: Path | Non
         return [_build(solid, parent, positive, base_dir)]
     if kind == "MeshFile":
         m = _build(solid, parent, positive, base_dir).manifold
-        return [_Built(p) for p in _mesh_convex_parts(m)]
+        return [_Built(p, _candidate_axes(p)) for p in _mesh_convex_parts(m)]
     M = parent @ _frame_matrix(solid)
     operands = list(solid.operands)
     if len(operands) < 2:
