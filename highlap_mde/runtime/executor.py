@@ -202,9 +202,10 @@ class Evaluation:
             if prop in ("gripper", "TCP"):
                 return self.force()
             if prop in self.g.task.frames:
-                # the force along that frame's z axis (a face normal)
+                # the force along that frame's z axis (a face's outward normal), positive
+                # when the part presses on the face
                 n = self.g.task.frames[prop].rotate((0.0, 0.0, 1.0))
-                return abs(sum(f * c for f, c in zip(self.r.force, n, strict=True)))
+                return sum(f * c for f, c in zip(self.r.force, n, strict=True))
         if kind == "Ep" and prop == "peg":
             return "interrupt" if r.part_between_jaws else "no_peg"
         if kind == "St" and prop == "move":

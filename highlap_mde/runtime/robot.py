@@ -25,8 +25,8 @@ __all__ = ["Robot", "Readings"]
 class Readings:
     """One snapshot of every sensor.
 
-    ``force`` and ``torque`` are the contact wrench at the TCP in the world frame
-    (N, N m); ``part_tip`` the world position of the tip of the held (or just
+    ``force`` and ``torque`` are the contact wrench that the environment exerts on
+    the tool and the held part, at the TCP in the world frame (N, N m); ``part_tip`` the world position of the tip of the held (or just
     released) part, None when the backend does not know it (the executor then
     uses the TCP and the task's tip offset); ``part_pose`` the located part as the
     TCP pose that holds it (``S_Ep(object)``), None when not located; ``destroy`` the backend's own
