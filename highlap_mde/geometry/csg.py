@@ -8,7 +8,9 @@ documentation of ``Frame``, ``Box``, ``Cylinder``, ``Sphere``, ``MeshFile``).
 * :func:`solid_mesh` -- one CSG tree to a closed ``trimesh.Trimesh`` in the
   component's base frame. Booleans run in manifold3d (exact, robust).
 * :func:`component_mesh` -- the component's solid, in its base frame or placed
-  in the world by B_i; cached per component (:func:`clear_cache`).
+  in the world by B_i; cached per component object (weakly: the entry goes with
+  the model; :func:`clear_cache` after editing a solid; a moved base frame is
+  noticed).
 * :func:`convex_pieces` -- the same solid as a list of convex meshes whose union
   is the solid, for swept-volume collision tests and the physics simulation.
   Holes stay open: a plate with through holes becomes convex prisms around the
@@ -45,7 +47,9 @@ from a convex piece P by splitting P at B's end planes and cutting the middle
 slab into one convex wedge per polygon edge (between the two radial planes of
 the edge, outside the edge). Parallel prisms that cut one piece (the holes of a
 plate) are first separated by their bisector planes, so that each hole only
-splits its own cell; a plate with k holes of N sides gives about k * N pieces.
+splits its own cell (coaxial prisms, a bore and its counterbore, share one, and
+the wider is cut first); a plate with k holes of N sides gives about k * N
+pieces (the Cranfield side plates: 180 and 200).
 A subtracted convex solid that is not a prism (a sphere, a convex mesh) is
 removed by its hull facets. A non-convex ``MeshFile`` part is its hull minus
 its pockets (hull minus part), each pocket decomposed the same way, which is
