@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from lxml import etree
 from transform_models import CASES, build_graph
+from transform_models import TASKS as CASES_DIR
 
 from highlap_mde.errors import Diagnostic, TransformError
 from highlap_mde.model import frames
@@ -303,3 +304,34 @@ def test_report_renders_table_ii(tmp_path):
     assert "&lt;" in html  # '<' of a condition is escaped
     etree.fromstring(html.replace("<!DOCTYPE html>", "").encode(), etree.HTMLParser())
     assert render_report(program, "md") == md  # deterministic
+
+
+@pytest.mark.emf
+def test_task_model_loads_in_eclipse_emf(tmp_path, emf):
+    """A decomposed task model, its plan, assembly and library: Java EMF loads, validates and saves them
+    (through the files' schemaLocation, as Eclipse's reflective editor does), and the saved copies reload
+    equal in Python."""
+    tree = tmp_path / "tree"
+    (tree / "generators").mkdir(parents=True)
+    (tree / "metamodel").symlink_to(default_library_path().parent.parent / "metamodel")
+    (tree / "models").mkdir()
+    shutil.copy(default_library_path(), tree / "generators" / "skill_library.xmi")
+    shutil.copy(CASES_DIR / "corner.assembly.xmi", tree / "models" / "corner.assembly.xmi")
+    models = ModelSet()
+    library = load_library(tree / "generators" / "skill_library.xmi", models)
+    models, graph = build_graph(tree / "models" / "corner.assembly.xmi", CASES["corner"][0], tree / "out",
+                                models=models)
+    program = decompose(classify(graph), library)
+    models.save(graph.assembly, tree / "models" / "corner.assembly.xmi")  # its schemaLocation for this tree
+    models.save(program, tree / "out" / "corner.tasks.xmi")
+    files = [tree / "out" / "corner.tasks.xmi", tree / "out" / "corner.andor.xmi",
+             tree / "models" / "corner.assembly.xmi", tree / "generators" / "skill_library.xmi"]
+    out = tmp_path / "emf"
+    result = emf.run(files, base=tree, out=out, schema_location=True)
+    assert result.returncode == 0 and not result.errors, result.output
+    saved = out / "out" / "corner.tasks.xmi"
+    assert saved.is_file(), result.output
+    (out / "metamodel").symlink_to(default_library_path().parent.parent / "metamodel")
+    again = ModelSet().load(saved, expected="task.TaskProgram")
+    assert program_document(again, primitives=True) == program_document(program, primitives=True)
+    assert [f.name for f in again.tasks[0].frames] == [f.name for f in program.tasks[0].frames]
