@@ -12,7 +12,7 @@ HELP = "generate Python controllers and validation tests from a task model"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("model", metavar="TASKS", help="the task model (*.tasks.xmi)")
+    parser.add_argument("model", metavar="TASKS", nargs="?", help="the task model (*.tasks.xmi)")
     parser.add_argument("-o", "--output", metavar="DIR", default="generated",
                         help="the folder that receives <program>/ (default: generated)")
     parser.add_argument("--target", dest="targets", metavar="NAME", action="append",
@@ -30,6 +30,10 @@ def run(args: argparse.Namespace, log: Log) -> Outcome:
         names = targets()
         lines = [f"{n}: {target(n).description}" for n in names]
         return Outcome({"targets": names}, "\n".join(lines), 0)
+    if not args.model:
+        from highlap_mde.errors import CodegenError
+
+        raise CodegenError("name the task model to generate from: highlap generate TASKS [-o DIR]")
     log(f"highlap generate: {args.model} -> {args.output}")
     result = generate(Path(args.model), Path(args.output), args.targets, force=args.force)
     doc = result.as_dict()
