@@ -13,7 +13,7 @@ import pytest
 
 from highlap_mde.cli import main
 from highlap_mde.codegen import generate
-from highlap_mde.codegen.targets import DEFAULT_TARGETS
+from highlap_mde.codegen.builtin import DEFAULT_TARGETS
 
 ROOT = Path(__file__).resolve().parents[1]
 GENERATED = ROOT / "generated"

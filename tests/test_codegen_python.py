@@ -154,3 +154,10 @@ def test_cli_json_and_refusal(demo: Path, capsys: pytest.CaptureFixture[str]) ->
     assert code == 1 and "edited by hand" in doc["diagnostics"][0]["message"]
     assert main(["generate", str(demo / "demo.tasks.xmi"), "-o", str(demo / "out"), "--force"]) == 0
     assert 'NAME = "demo"' in controller.read_text()
+
+
+def test_targets_are_registered_in_a_fresh_process() -> None:
+    run = subprocess.run([*PY, "-m", "highlap_mde.cli", "generate", "--list-targets", "--json"],
+                         capture_output=True, text=True)
+    targets = json.loads(run.stdout)["targets"]
+    assert {"python_controller", "validation_tests", "class_diagram", "task_report"} <= set(targets)

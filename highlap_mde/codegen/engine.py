@@ -119,7 +119,7 @@ def register(name: str, factory: Callable[[], Generator]) -> None:
 
 def targets() -> list[str]:
     """The names of the registered targets, sorted."""
-    from highlap_mde.codegen import targets as _builtin  # noqa: F401 - registers the built-in targets
+    import highlap_mde.codegen.builtin  # noqa: F401 - registers the built-in targets
 
     return sorted(_TARGETS)
 

@@ -27,7 +27,7 @@ def generate(program: Any, output: str | os.PathLike[str], names: list[str] | tu
     Each target writes into ``output/<folder>`` (the program's name; ``metamodel``
     for the class diagram). ``source`` is the model file named in the headers.
     """
-    from highlap_mde.codegen.targets import DEFAULT_TARGETS
+    from highlap_mde.codegen.builtin import DEFAULT_TARGETS
 
     if isinstance(program, str | os.PathLike):
         source = source or Path(program).name
