@@ -335,3 +335,16 @@ def test_task_model_loads_in_eclipse_emf(tmp_path, emf):
     again = ModelSet().load(saved, expected="task.TaskProgram")
     assert program_document(again, primitives=True) == program_document(program, primitives=True)
     assert [f.name for f in again.tasks[0].frames] == [f.name for f in program.tasks[0].frames]
+
+
+def test_a_parameter_the_binding_needs_is_required(tmp_path):
+    def edit(root):
+        for p in list(root.iter("parameters")):
+            if p.get("name") == "approach_offset":
+                root.remove(p)
+
+    library = _edited_library(tmp_path / "lib", edit)
+    (tmp_path / "run").mkdir()
+    with pytest.raises(TransformError, match="no parameter approach_offset") as info:
+        decomposed("put_down", tmp_path / "run", library=library)
+    assert info.value.file.endswith("skill_library.xmi")

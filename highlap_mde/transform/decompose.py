@@ -43,8 +43,12 @@ from highlap_mde.transform.expressions import comparisons, copy_condition
 from highlap_mde.transform.geometry import axis_segment, feature_matrix, orthonormal_to, world_points
 from highlap_mde.transform.library import load_library, template_for
 
-__all__ = ["decompose", "Binding", "BINDERS", "bind_task", "grasp_pose", "RUNTIME_FRAMES", "STATE_LITERALS"]
+__all__ = ["decompose", "Binding", "BINDERS", "bind_task", "grasp_pose", "RUNTIME_FRAMES", "STATE_LITERALS",
+           "REQUIRED_PARAMETERS"]
 
+#: the parameters the binders read (the library must define them; an assembly may override them)
+REQUIRED_PARAMETERS = ("approach_offset", "depart_offset", "tilt_angle", "grasp_depth", "guard_overtravel",
+                       "search_clearances", "hole_topz", "insertion_force")
 #: frame names the runtime computes (the search), never bound by the decomposition
 RUNTIME_FRAMES = frozenset({"hole_next", "approach_hole_tilt_next"})
 #: the symbolic states a comparison may name (docs/skill-primitives.md)
@@ -292,9 +296,12 @@ def bind_task(task: Any, library: Any, diagnostics: list[Diagnostic] | None = No
     program = task.eContainer()
     assembly = program.assembly if program is not None else None
     base = {n: v for n, (v, _, _) in _parameters(library, assembly, {}).items()}
-    for required in ("approach_offset", "depart_offset", "tilt_angle", "grasp_depth", "guard_overtravel",
-                     "search_clearances", "hole_topz", "insertion_force"):
-        base.setdefault(required, 0.0)
+    missing = [name for name in REQUIRED_PARAMETERS if name not in base]
+    if missing:
+        file, line, path = location(real(library))
+        raise TransformError(f"the skill library defines no parameter {', '.join(missing)}, which binding the "
+                             f"frames of {task.name} needs: add it to the library (or to the assembly)",
+                             file, line, path)
     binding = BINDERS[task.type.name](task, base, diagnostics)
     return binding, _parameters(library, assembly, binding.derived)
 
