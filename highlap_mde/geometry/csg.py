@@ -64,6 +64,7 @@ import math
 import weakref
 from collections.abc import Iterable
 from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -129,10 +130,15 @@ def to_trimesh(m: Manifold) -> trimesh.Trimesh:
     return trimesh.Trimesh(vertices=verts.copy(), faces=faces.copy(), process=False)
 
 
+def _vertices(m: Manifold) -> np.ndarray:
+    """The vertex positions (n, 3) of a manifold3d solid, in double precision."""
+    return np.asarray(m.to_mesh64().vert_properties, dtype=float)[:, :3]
+
+
 def to_manifold(mesh: trimesh.Trimesh) -> Manifold:
     """A closed trimesh as a manifold3d solid; an empty Manifold when it is not closed."""
     verts = np.ascontiguousarray(mesh.vertices, dtype=np.float64)
-    faces = np.ascontiguousarray(mesh.faces, dtype=np.uint32)
+    faces = np.ascontiguousarray(mesh.faces, dtype=np.uint64)
     return Manifold(Mesh64(vert_properties=verts, tri_verts=faces))
 
 
@@ -175,26 +181,72 @@ def _polygon(radius: float, n: int, circumscribed: bool) -> list[tuple[float, fl
     return [(rho * math.cos(2 * math.pi * k / n), rho * math.sin(2 * math.pi * k / n)) for k in range(n)]
 
 
+@lru_cache(maxsize=512)
+def _prism_triangles(n: int) -> np.ndarray:
+    """Triangles of a prism over an n-gon: vertices 0..n-1 bottom, n..2n-1 top."""
+    k = np.arange(1, n - 1)
+    bottom = np.column_stack([np.zeros_like(k), k + 1, k])  # facing -axis
+    top = np.column_stack([np.full_like(k, n), n + k, n + k + 1])  # facing +axis
+    i = np.arange(n)
+    j = (i + 1) % n
+    sides = np.vstack([np.column_stack([i, j, n + j]), np.column_stack([i, n + j, n + i])])
+    # shared by the cache: never modified (manifold3d refuses read-only arrays)
+    return np.ascontiguousarray(np.vstack([bottom, top, sides]), dtype=np.uint64)
+
+
+def _extrude(poly: np.ndarray, u: np.ndarray, v: np.ndarray, d: np.ndarray, lo: float, hi: float) -> Manifold:
+    """The right prism over a convex polygon given counter-clockwise in (u, v)
+    coordinates (u x v = d), from lo to hi along d; built in double precision
+    (manifold3d's cross sections round to a fixed grid). Empty if degenerate."""
+    base = np.outer(poly[:, 0], u) + np.outer(poly[:, 1], v)
+    verts = np.vstack([base + lo * d, base + hi * d])
+    return Manifold(Mesh64(vert_properties=np.ascontiguousarray(verts, dtype=np.float64),
+                           tri_verts=_prism_triangles(len(poly))))
+
+
+_X, _Y, _Z = np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0])
+
+
 def _prism_manifold(polygon: list[tuple[float, float]], length: float) -> Manifold:
-    """A right prism over a convex counter-clockwise polygon, centred on z = 0, built
-    in double precision (manifold3d's cross sections round to a fixed grid)."""
-    n = len(polygon)
-    h = length / 2.0
-    xy = np.asarray(polygon, dtype=np.float64)
-    verts = np.vstack([np.column_stack([xy, np.full(n, -h)]), np.column_stack([xy, np.full(n, h)])])
-    tris: list[tuple[int, int, int]] = []
-    for k in range(1, n - 1):
-        tris.append((0, k + 1, k))  # bottom, facing -z
-        tris.append((n, n + k, n + k + 1))  # top, facing +z
-    for k in range(n):
-        j = (k + 1) % n
-        tris.append((k, j, n + j))
-        tris.append((k, n + j, n + k))
-    m = Manifold(Mesh64(vert_properties=np.ascontiguousarray(verts),
-                        tri_verts=np.ascontiguousarray(np.array(tris, dtype=np.uint32))))
+    """A right prism over a convex counter-clockwise polygon in the xy plane, along z,
+    centred on z = 0."""
+    m = _extrude(np.asarray(polygon, dtype=np.float64), _X, _Y, _Z, -length / 2.0, length / 2.0)
     if m.is_empty():  # cannot happen for a valid polygon; guards the construction
         raise ValueError(f"prism construction failed: {m.status()}")
     return m
+
+
+def _clip(poly: np.ndarray, n: np.ndarray, off: float) -> np.ndarray:
+    """The part of a convex 2D polygon where n . x >= off (Sutherland-Hodgman)."""
+    m = len(poly)
+    if m == 0:
+        return poly
+    nx, ny = float(n[0]), float(n[1])
+    pts = poly.tolist()
+    dist = [nx * x + ny * y - off for x, y in pts]
+    if min(dist) >= 0.0:
+        return poly
+    if max(dist) <= 0.0:
+        return poly[:0]
+    out: list[list[float]] = []
+    for i in range(m):
+        j = (i + 1) % m
+        di, dj = dist[i], dist[j]
+        if di >= 0.0:
+            out.append(pts[i])
+        if (di >= 0.0) != (dj >= 0.0):
+            t = di / (di - dj)
+            (xi, yi), (xj, yj) = pts[i], pts[j]
+            out.append([xi + t * (xj - xi), yi + t * (yj - yi)])
+    return np.array(out) if len(out) >= 3 else poly[:0]
+
+
+def _area(poly: np.ndarray) -> float:
+    """Signed area of a 2D polygon (positive counter-clockwise)."""
+    if len(poly) < 3:
+        return 0.0
+    x, y = poly[:, 0], poly[:, 1]
+    return float(0.5 * (np.dot(x[:-1], y[1:]) - np.dot(y[:-1], x[1:]) + x[-1] * y[0] - y[-1] * x[0]))
 
 
 @dataclass
@@ -485,7 +537,7 @@ def _cross_section(cutter: _Built) -> float:
         return _volume(cutter.manifold) ** (2.0 / 3.0)
     d = prism[0]
     u, v = _basis(d)
-    verts = to_trimesh(cutter.manifold).vertices
+    verts = _vertices(cutter.manifold)
     return _hull_area(np.column_stack([verts @ u, verts @ v]))
 
 
@@ -498,7 +550,7 @@ def _prism(cutter: _Built) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
 
 
 def _find_prism(cutter: _Built) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-    verts = to_trimesh(cutter.manifold).vertices
+    verts = _vertices(cutter.manifold)
     vol = _volume(cutter.manifold)
     for axis in cutter.prism_axes:
         d = axis / np.linalg.norm(axis)
@@ -604,8 +656,11 @@ def _convex_minus(piece: Manifold, cutter: _Built) -> list[Manifold]:
     if _volume(mid) <= _EMPTY_VOLUME:
         return out
     u, v = _basis(d)
-    verts = to_trimesh(cutter.manifold).vertices
+    verts = _vertices(cutter.manifold)
     poly = _hull_2d(np.column_stack([verts @ u, verts @ v]))
+    section = _prism_section(mid, d, u, v)
+    if section is not None:
+        return out + _wedges_2d(section, poly, u, v, d)
     c2 = poly.mean(axis=0)
     c3 = c2[0] * u + c2[1] * v
     a2 = poly - c2
@@ -625,12 +680,53 @@ def _convex_minus(piece: Manifold, cutter: _Built) -> list[Manifold]:
     for k in range(len(poly)):
         n1, n2, n3 = n1s[k], n2s[k], n3s[k]
         w = mid.trim_by_plane(n3.tolist(), float(n3 @ points[k]))
-        if _volume(w) <= _EMPTY_VOLUME:
-            continue
         w = w.trim_by_plane(n1.tolist(), float(n1 @ c3))
         w = w.trim_by_plane(n2.tolist(), float(n2 @ c3))
         if _volume(w) > _EMPTY_VOLUME:
             out.append(w)
+    return out
+
+
+def _prism_section(m: Manifold, d: np.ndarray, u: np.ndarray,
+                   v: np.ndarray) -> tuple[np.ndarray, float, float] | None:
+    """(cross-section polygon in (u, v), lo, hi) when the convex ``m`` is a right prism
+    along d (every vertex on one of its two end planes), else None."""
+    verts = _vertices(m)
+    s = verts @ d
+    lo, hi = float(s.min()), float(s.max())
+    tol = 1e-9 * max(1.0, float(np.abs(verts).max()))
+    if hi - lo <= tol or not np.all((np.abs(s - lo) <= tol) | (np.abs(s - hi) <= tol)):
+        return None
+    poly = _hull_2d(np.column_stack([verts @ u, verts @ v]))
+    vol = _volume(m)
+    if len(poly) < 3 or abs(_area(poly) * (hi - lo) - vol) > 1e-7 * vol:
+        return None
+    return poly, lo, hi
+
+
+def _wedges_2d(section: tuple[np.ndarray, float, float], hole: np.ndarray, u: np.ndarray, v: np.ndarray,
+               d: np.ndarray) -> list[Manifold]:
+    """A right prism minus a prism cutter through it, as one prism per cutter edge: the
+    cross-section clipped to the wedge of the edge (the 2D version of the general cut)."""
+    poly, lo, hi = section
+    c = hole.mean(axis=0)
+    a2 = hole - c
+    b2 = np.roll(hole, -1, axis=0) - c
+
+    def rot(w: np.ndarray) -> np.ndarray:  # d x w in (u, v) coordinates
+        return np.column_stack([-w[:, 1], w[:, 0]])
+
+    n1s, n2s, n3s = rot(a2), -rot(b2), -rot(b2 - a2)
+    out: list[Manifold] = []
+    for k in range(len(hole)):
+        w = _clip(poly, n3s[k], float(n3s[k] @ hole[k]))
+        w = _clip(w, n1s[k], float(n1s[k] @ c))
+        w = _clip(w, n2s[k], float(n2s[k] @ c))
+        if _area(w) * (hi - lo) <= _EMPTY_VOLUME:
+            continue
+        m = _extrude(w, u, v, d, lo, hi)
+        if _volume(m) > _EMPTY_VOLUME:
+            out.append(m)
     return out
 
 
