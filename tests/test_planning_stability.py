@@ -94,3 +94,36 @@ def test_held_body_defaults_to_heaviest():
     # holding the block instead of the plate: the plate hangs below it and falls
     assert not equilibrium(bodies, contacts, (0, 0, -G), held=1).stable
     assert equilibrium(bodies, contacts, (0, 0, G), held=1).stable
+
+
+def random_stack(seed):
+    """A few boxes stacked on a held plate, some glued, random friction and offsets."""
+    rng = np.random.default_rng(seed)
+    k = int(rng.integers(2, 5))
+    bodies = [Body("plate", 2.0, (0, 0, -0.005))]
+    contacts = []
+    for i in range(1, k):
+        x = float(rng.uniform(-0.01, 0.01))
+        bodies.append(Body(f"b{i}", float(rng.uniform(0.05, 0.5)), (x + float(rng.uniform(-0.02, 0.02)), 0, 0.01 * i)))
+        mu = float(rng.choice([0.0, 0.2, 0.6, 1.5]))
+        contacts += square(0.01 * (i - 1), 0.01, (0, 0, 1), i - 1, i, mu, bool(rng.random() < 0.2), cx=x)
+        if rng.random() < 0.5:  # a side wall on the plate
+            contacts += [ContactPoint(0, i, (x + 0.01, 0, 0.01 * i - 0.005), (-1, 0, 0), mu)]
+    return bodies, contacts
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_cone_shortcuts_agree_with_one_programme_per_direction(seed):
+    from highlap_mde.planning import stability
+
+    bodies, contacts = random_stack(seed)
+    fast = classify(bodies, contacts, held=0)
+    slow = classify(bodies, contacts, held=0, exhaustive=True)
+    assert [tuple(np.round(d, 9)) for d, _ in fast.stable] == [tuple(np.round(d, 9)) for d, _ in slow.stable]
+    if stability.DIRECT:
+        stability.DIRECT = False
+        try:
+            ref = classify(bodies, contacts, held=0)
+        finally:
+            stability.DIRECT = True
+        assert [tuple(np.round(d, 9)) for d, _ in ref.stable] == [tuple(np.round(d, 9)) for d, _ in fast.stable]

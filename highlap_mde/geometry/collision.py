@@ -112,6 +112,7 @@ class SweepChecker:
         self.margin = margin
         self._fixed: dict[int, list[Piece]] = {}
         self._shrunk: dict[int, list[np.ndarray]] = {}
+        self._shrunk_pieces: dict[int, list[Piece]] = {}
         self._swept: dict[tuple[int, tuple[float, ...]], list[Piece]] = {}
         self._pair: dict[tuple[int, int, tuple[float, ...]], bool] = {}
         self._start: dict[tuple[int, int], bool] = {}
@@ -131,6 +132,12 @@ class SweepChecker:
             out = self._shrunk[i] = [shrink_convex(v, self.shrink) for v in self.raw[i]]
         return out
 
+    def shrunk_pieces(self, i: int) -> list[Piece]:
+        out = self._shrunk_pieces.get(i)
+        if out is None:
+            out = self._shrunk_pieces[i] = [_piece(v) for v in self.shrunk(i)]
+        return out
+
     def swept(self, i: int, d: np.ndarray) -> list[Piece]:
         key = (i, _key(d))
         out = self._swept.get(key)
@@ -144,13 +151,17 @@ class SweepChecker:
         return out
 
     def _pieces_collide(self, moving: list[Piece], other: list[Piece]) -> bool:
-        for m in moving:
-            for o in other:
-                if np.any(m.lo > o.hi) or np.any(o.lo > m.hi):
-                    continue
-                self.queries += 1
-                if _collide(m.obj, o.obj):
-                    return True
+        if not moving or not other:
+            return False
+        mlo = np.array([m.lo for m in moving])
+        mhi = np.array([m.hi for m in moving])
+        olo = np.array([o.lo for o in other])
+        ohi = np.array([o.hi for o in other])
+        overlap = np.all(mlo[:, None, :] <= ohi[None, :, :], axis=2) & np.all(olo[None, :, :] <= mhi[:, None, :], axis=2)
+        for i, j in zip(*np.nonzero(overlap), strict=True):
+            self.queries += 1
+            if _collide(moving[i].obj, other[j].obj):
+                return True
         return False
 
     def cached_pairs(self) -> int:
@@ -171,8 +182,7 @@ class SweepChecker:
         key = (min(a, b), max(a, b))
         hit = self._start.get(key)
         if hit is None:
-            moving = [_piece(v) for v in self.shrunk(a)]
-            hit = self._start[key] = self._pieces_collide(moving, self.fixed(b))
+            hit = self._start[key] = self._pieces_collide(self.shrunk_pieces(a), self.fixed(b))
         return hit
 
     def interpenetrates(self, moving: Sequence[int], other: Sequence[int]) -> bool:

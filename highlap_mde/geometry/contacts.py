@@ -15,10 +15,13 @@ assembled product, metres; normals are unit vectors from c_p toward c_q):
   shaft in a through hole is the axis line.
 * ``aligned`` and ``coplanar`` relate features without touching: no contact.
 
-:func:`check_contacts` then compares every derived region with the meshes: each
-vertex must lie within :data:`PROXIMITY_TOLERANCE` of both surfaces (plus the
-radial clearance of a fit). Disagreements are warnings that name the SSR: the
-symbolic model and the geometry tell different stories.
+:func:`check_contacts` then compares every derived region with the meshes: some
+vertex (or the centroid) must lie within :data:`PROXIMITY_TOLERANCE` of both surfaces
+(plus the radial clearance of a fit): the parts touch there. The
+region of an ``against`` is also clipped to the convex hull of each solid's facets in
+the face plane, so it never claims support where a part has no material.
+Disagreements are warnings that name the SSR: the symbolic model and the geometry
+tell different stories.
 """
 
 from __future__ import annotations
@@ -138,6 +141,47 @@ def _cross_point(p1: np.ndarray, p2: np.ndarray, a: np.ndarray, b: np.ndarray) -
     return np.asarray(p1 + t * d1, float)
 
 
+def _footprint(feature: Any, Mp: np.ndarray) -> np.ndarray | None:
+    """The convex hull (k, 2) of the facets of the feature's solid that lie in the face's
+    plane with its outward normal, in the coordinates of the frame ``Mp``; None when the
+    solid cannot be meshed or has no such facet."""
+    try:
+        from highlap_mde.geometry.csg import component_mesh
+
+        mesh = component_mesh(feature.eContainer())
+    except Exception:
+        return None
+    Mf = _feature_world(feature)
+    n, o = Mf[:3, 2] / np.linalg.norm(Mf[:3, 2]), Mf[:3, 3]
+    normals = np.asarray(mesh.face_normals)
+    tri = np.asarray(mesh.triangles)
+    sel = (normals @ n > 1 - 1e-6) & np.all(np.abs((tri - o) @ n) < 1e-6, axis=1)
+    if not sel.any():
+        return None
+    pts = tri[sel].reshape(-1, 3)
+    local = (np.linalg.inv(Mp) @ np.vstack([pts.T, np.ones(len(pts))]))[:2].T
+    return _hull2(local)
+
+
+def _hull2(pts: np.ndarray) -> np.ndarray:
+    """Andrew's monotone chain: the convex hull of 2-D points, counter-clockwise."""
+    P = sorted({(round(float(x), 12), round(float(y), 12)) for x, y in pts})
+    if len(P) < 3:
+        return np.array(P, float).reshape(-1, 2)
+
+    def half(points: list[tuple[float, float]]) -> list[tuple[float, float]]:
+        out: list[tuple[float, float]] = []
+        for p in points:
+            while len(out) >= 2 and ((out[-1][0] - out[-2][0]) * (p[1] - out[-2][1])
+                                     - (out[-1][1] - out[-2][1]) * (p[0] - out[-2][0])) <= 0:
+                out.pop()
+            out.append(p)
+        return out
+
+    lower, upper = half(P), half(P[::-1])
+    return np.array(lower[:-1] + upper[:-1], float)
+
+
 def _against(ssr: Any, relation: Any) -> list[Contact]:
     fp, fq = ssr.featureP, ssr.featureQ
     Mp, Mq = _feature_world(fp), _feature_world(fq)
@@ -165,6 +209,13 @@ def _against(ssr: Any, relation: Any) -> list[Contact]:
     else:
         notes.append("neither face has an extent (width x height or radius): the contact is a point")
         region2 = np.zeros((1, 2))
+    # the faces touch only where both solids have material in the plane
+    for feature in (fp, fq):
+        foot = _footprint(feature, Mp)
+        if foot is not None and len(foot) >= 3 and len(region2) >= 3:
+            clipped = _clip(region2, foot)
+            if len(clipped) >= 3:
+                region2 = clipped
     region = (Mp @ np.vstack([region2.T, np.zeros(len(region2)), np.ones(len(region2))]))[:3].T
     return [Contact(relation.p, relation.q, region, normal, "face_face", ssr=ssr, relation=relation,
                     notes=notes)]
@@ -272,12 +323,13 @@ def check_contacts(contacts: Iterable[Contact], tolerance: float = PROXIMITY_TOL
                 reported.add((id(c.ssr), note))
                 diags.append(Diagnostic(file, line, "warning", f"{ssr_text(c.ssr)}: {note}", path))
         allowance = tolerance + c.clearance
-        for who in (c.p, c.q):
-            dist = np.abs(query(who).signed_distance(c.region))
-            if float(dist.max()) > allowance:
-                msg = (f"{ssr_text(c.ssr)}: the derived contact lies {float(dist.max()) * 1000:.3f} mm from the "
-                       f"surface of {who.name} (allowed {allowance * 1000:.3f} mm); check the feature frames "
-                       f"against the solid")
+        points = np.vstack([c.region, c.region.mean(axis=0, keepdims=True)])
+        for who, allowed in ((c.p, allowance), (c.q, allowance)):
+            dist = float(np.abs(query(who).signed_distance(points)).min())
+            if dist > allowed:
+                msg = (f"{ssr_text(c.ssr)}: the derived contact lies {dist * 1000:.3f} mm from the "
+                       f"surface of {who.name} (allowed {allowed * 1000:.3f} mm); the parts do not touch "
+                       f"there: check the feature frames against the solids")
                 if (id(c.ssr), msg) not in reported:
                     reported.add((id(c.ssr), msg))
                     diags.append(Diagnostic(file, line, "warning", msg, path))

@@ -73,15 +73,18 @@ class DepartSpace:
 
 def unique_directions(normals: Sequence[Sequence[float]] | np.ndarray, tol: float = 1e-6) -> np.ndarray:
     """Unit normals with (numerically) repeated directions removed, in first-seen order."""
-    out: list[np.ndarray] = []
-    for n in np.asarray(normals, float).reshape(-1, 3):
-        norm = np.linalg.norm(n)
-        if norm < 1e-12:
-            continue
-        u = n / norm
-        if not any(np.dot(u, w) > 1 - tol for w in out):
-            out.append(u)
-    return np.array(out).reshape(-1, 3)
+    N = np.asarray(normals, float).reshape(-1, 3)
+    norms = np.linalg.norm(N, axis=1)
+    N = N[norms > 1e-12] / norms[norms > 1e-12, None]
+    if len(N) == 0:
+        return np.zeros((0, 3))
+    # keep the first of each group of (numerically) equal directions
+    dots = N @ N.T
+    keep = np.ones(len(N), bool)
+    for i in range(1, len(N)):
+        if np.any(dots[i, :i][keep[:i]] > 1 - tol):
+            keep[i] = False
+    return N[keep]
 
 
 def _rank(rows: np.ndarray) -> int:

@@ -36,7 +36,13 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.sparse as sparse
 from scipy.optimize import linprog
+
+try:  # HiGHS itself, as bundled with scipy: one model per subassembly, warm-started per direction
+    import scipy.optimize._highspy._core as _highs
+except Exception:  # pragma: no cover - a scipy without the binding falls back to linprog
+    _highs = None
 
 __all__ = ["Body", "ContactPoint", "Equilibrium", "StabilityResult", "DIRECTIONS", "equilibrium", "classify"]
 
@@ -102,6 +108,49 @@ class StabilityResult:
         return len(self.stable) / len(DIRECTIONS)
 
 
+class _DirectLP:
+    """A HiGHS model kept across solves: only the equality right-hand sides change.
+
+    Same solver as ``scipy.optimize.linprog(method="highs")`` without its per-call set-up;
+    a solve starts from the previous basis."""
+
+    def __init__(self, cost: np.ndarray, A: np.ndarray, row_lo: np.ndarray, row_hi: np.ndarray,
+                 col_lo: np.ndarray, col_hi: np.ndarray) -> None:
+        assert _highs is not None
+        M = sparse.csc_matrix(A)
+        lp = _highs.HighsLp()
+        lp.num_col_, lp.num_row_ = A.shape[1], A.shape[0]
+        lp.a_matrix_.num_col_, lp.a_matrix_.num_row_ = A.shape[1], A.shape[0]
+        lp.a_matrix_.format_ = _highs.MatrixFormat.kColwise
+        lp.col_cost_ = cost
+        lp.col_lower_ = col_lo
+        lp.col_upper_ = col_hi
+        lp.row_lower_ = row_lo
+        lp.row_upper_ = row_hi
+        lp.a_matrix_.start_ = M.indptr
+        lp.a_matrix_.index_ = M.indices
+        lp.a_matrix_.value_ = M.data
+        self.highs = _highs._Highs()
+        self.highs.setOptionValue("output_flag", False)
+        self.highs.setOptionValue("presolve", "off")  # keep the basis between right-hand sides
+        self.highs.passModel(lp)
+
+    def solve(self, rows: int, rhs: np.ndarray) -> tuple[bool, np.ndarray, np.ndarray, float]:
+        """Set rows 0..rows-1 to equal ``rhs``; (optimal, x, row duals, objective)."""
+        for i in range(rows):
+            v = float(rhs[i])
+            self.highs.changeRowBounds(i, v, v)
+        self.highs.run()
+        if self.highs.getModelStatus() != _highs.HighsModelStatus.kOptimal:
+            return False, np.zeros(0), np.zeros(0), math.inf
+        sol = self.highs.getSolution()
+        return True, np.asarray(sol.col_value), np.asarray(sol.row_dual), float(self.highs.getInfo().objective_function_value)
+
+
+#: use the kept HiGHS models (True) or one ``linprog`` call per programme (False)
+DIRECT = _highs is not None
+
+
 def _tangents(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     a = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
     t1 = np.cross(n, a)
@@ -116,39 +165,69 @@ class _Programme:
         self.bodies = bodies
         self.held = held
         free = [i for i in range(len(bodies)) if i != held]
-        self.row = {b: k for k, b in enumerate(free)}
         self.free = free
-        columns: list[tuple[int, np.ndarray, np.ndarray, int, bool]] = []  # (contact, point, dir, kind)
+        row = np.full(len(bodies), -1)
+        row[free] = np.arange(len(free))
+        dirs: list[np.ndarray] = []
+        owner: list[int] = []
+        kinds: list[int] = []
+        normals = np.array([c.normal for c in contacts], float).reshape(-1, 3)
+        normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-300)
+        helper = np.where(np.abs(normals[:, :1]) < 0.9, np.array([[1.0, 0, 0]]), np.array([[0, 1.0, 0]]))
+        t1 = np.cross(normals, helper)
+        t1 /= np.maximum(np.linalg.norm(t1, axis=1, keepdims=True), 1e-300)
+        t2 = np.cross(normals, t1)
+        eye = np.eye(3)
         for ci, c in enumerate(contacts):
-            n = np.asarray(c.normal, float)
-            n = n / np.linalg.norm(n)
-            x = np.asarray(c.point, float)
+            n = normals[ci]
             if c.mu > 0:
-                t1, t2 = _tangents(n)
-                for t in (t1, -t1, t2, -t2):
-                    columns.append((ci, x, n + c.mu * t, 0, True))
+                dirs += [n + c.mu * t1[ci], n - c.mu * t1[ci], n + c.mu * t2[ci], n - c.mu * t2[ci]]
+                owner += [ci] * 4
+                kinds += [0] * 4
             else:
-                columns.append((ci, x, n, 0, True))
+                dirs.append(n)
+                owner.append(ci)
+                kinds.append(0)
             if c.attached:
-                for axis in np.eye(3):
-                    columns.append((ci, x, axis, 1, False))
-        self.columns = columns
-        nvar = len(columns)
-        A = np.zeros((6 * len(free), nvar))
-        for j, (ci, x, d, _, _) in enumerate(columns):
-            c = contacts[ci]
-            for body, sign in ((c.q, 1.0), (c.p, -1.0)):
-                k = self.row.get(body)
-                if k is None:
-                    continue
-                com = np.asarray(bodies[body].com, float)
-                A[6 * k:6 * k + 3, j] += sign * d
-                A[6 * k + 3:6 * k + 6, j] += sign * np.cross(x - com, d)
-        self.A = A
-        self.pushing = np.array([kind for (_, _, _, kind, _) in columns], int) == 0
-        self.contact_of = np.array([ci for (ci, _, _, _, _) in columns], int)
+                dirs += [eye[0], eye[1], eye[2]]
+                owner += [ci] * 3
+                kinds += [1] * 3
+        D = np.array(dirs, float).reshape(-1, 3)
+        own = np.array(owner, int)
+        self.directions = D
+        self.pushing = np.array(kinds, int) == 0
+        self.contact_of = own
         self.ncontacts = len(contacts)
+        nvar = len(D)
+        A = np.zeros((6 * len(free), nvar))
+        if nvar:
+            X = np.array([contacts[i].point for i in own], float)
+            P = np.array([contacts[i].p for i in own], int)
+            Q = np.array([contacts[i].q for i in own], int)
+            coms = np.array([b.com for b in bodies], float)
+            cols = np.arange(nvar)
+            for body_idx, sign in ((Q, 1.0), (P, -1.0)):
+                r = row[body_idx]
+                sel = r >= 0
+                if not sel.any():
+                    continue
+                torque = np.cross(X[sel] - coms[body_idx[sel]], D[sel])
+                for k in range(3):
+                    np.add.at(A, (6 * r[sel] + k, cols[sel]), sign * D[sel, k])
+                    np.add.at(A, (6 * r[sel] + 3 + k, cols[sel]), sign * torque[:, k])
+        self.A = A
         self.masses = np.array([bodies[b].mass for b in free])
+        # per contact point: the sum of its pushing lambdas <= t
+        push_idx = np.nonzero(self.pushing)[0]
+        pts = np.unique(own[push_idx]) if len(push_idx) else np.zeros(0, int)
+        U = np.zeros((len(pts), nvar + 1))
+        where = {int(ci): k for k, ci in enumerate(pts)}
+        for j in push_idx:
+            U[where[int(own[j])], j] = 1.0
+        U[:, -1] = -1.0
+        self.U = U
+        self._minmax: _DirectLP | None = None
+        self._elastic: _DirectLP | None = None
 
     def rhs(self, g: np.ndarray) -> np.ndarray:
         b = np.zeros(6 * len(self.free))
@@ -163,42 +242,89 @@ class _Programme:
         return out
 
     def solve(self, g: np.ndarray) -> tuple[Equilibrium, np.ndarray | None]:
+        """The min-max-force equilibrium under ``g``, or unstable."""
         if not self.free:
             return Equilibrium(True, 0.0, np.zeros((0, 3))), np.zeros(0)
-        nvar = len(self.columns)
+        nvar = len(self.directions)
         if nvar == 0:
             ok = bool(np.allclose(g, 0))
             return Equilibrium(ok, 0.0 if ok else math.inf), None
-        # variables: lambda (pushing >= 0, attachment free), then t
-        c = np.zeros(nvar + 1)
-        c[-1] = 1.0
-        A_eq = np.hstack([self.A, np.zeros((self.A.shape[0], 1))])
-        # per contact point: sum of its pushing lambdas <= t
-        rows = []
-        for ci in range(self.ncontacts):
-            sel = self.pushing & (self.contact_of == ci)
-            if sel.any():
-                r = np.zeros(nvar + 1)
-                r[:nvar][sel] = 1.0
-                r[-1] = -1.0
-                rows.append(r)
-        A_ub = np.array(rows) if rows else None
-        b_ub = np.zeros(len(rows)) if rows else None
-        bounds = [(0, None) if p else (None, None) for p in self.pushing] + [(0, None)]
-        res = linprog(c, A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=self.rhs(g), bounds=bounds, method="highs")
-        if res.status != 0:
+        b = self.rhs(g)
+        m = self.A.shape[0]
+        if DIRECT:
+            if self._minmax is None:
+                c = np.zeros(nvar + 1)
+                c[-1] = 1.0
+                A = np.vstack([np.hstack([self.A, np.zeros((m, 1))]), self.U]) if len(self.U) else \
+                    np.hstack([self.A, np.zeros((m, 1))])
+                lo = np.concatenate([b, np.full(len(self.U), -np.inf)])
+                hi = np.concatenate([b, np.zeros(len(self.U))])
+                col_lo = np.concatenate([np.where(self.pushing, 0.0, -np.inf), [0.0]])
+                self._minmax = _DirectLP(c, A, lo, hi, col_lo, np.full(nvar + 1, np.inf))
+            ok, x, _, _ = self._minmax.solve(m, b)
+            if not ok:
+                return Equilibrium(False), None
+            lam = x[:nvar]
+        else:
+            c = np.zeros(nvar + 1)
+            c[-1] = 1.0
+            A_eq = np.hstack([self.A, np.zeros((m, 1))])
+            bounds = [(0, None) if p else (None, None) for p in self.pushing] + [(0, None)]
+            res = linprog(c, A_ub=self.U if len(self.U) else None,
+                          b_ub=np.zeros(len(self.U)) if len(self.U) else None,
+                          A_eq=A_eq, b_eq=b, bounds=bounds, method="highs")
+            if res.status != 0:
+                return Equilibrium(False), None
+            lam = res.x[:nvar]
+        if not self.check(lam, g):
             return Equilibrium(False), None
-        lam = res.x[:nvar]
         return Equilibrium(True, float(np.max(self.normal_forces(lam), initial=0.0)), self.forces(lam)), lam
+
+    def certificate(self, g: np.ndarray) -> np.ndarray | None:
+        """A vector c with ``c . g' > 0`` for every gravity vector g' proven unstable, from
+        the dual of the elastic programme ``min sum|s|: A lam + s = b(g)`` (Farkas).
+
+        Any dual-feasible y (A_push^T y <= 0, A_free^T y = 0) bounds the elastic optimum
+        for every right-hand side from below by ``b(g')^T y``; b(g') = -sum m_k g' on the
+        force rows, so ``c = -sum_k m_k y_k`` certifies all g' with ``c . g' > 0``."""
+        nvar = len(self.directions)
+        m = self.A.shape[0]
+        b = self.rhs(g)
+        if DIRECT:
+            if self._elastic is None:
+                cost = np.concatenate([np.zeros(nvar), np.ones(2 * m)])
+                A = np.hstack([self.A, np.eye(m), -np.eye(m)])
+                col_lo = np.concatenate([np.where(self.pushing, 0.0, -np.inf), np.zeros(2 * m)])
+                self._elastic = _DirectLP(cost, A, b, b, col_lo, np.full(nvar + 2 * m, np.inf))
+            ok, _, y, fun = self._elastic.solve(m, b)
+            if not ok or fun <= 1e-9:
+                return None
+        else:
+            cost = np.concatenate([np.zeros(nvar), np.ones(2 * m)])
+            A_eq = np.hstack([self.A, np.eye(m), -np.eye(m)])
+            bounds = [(0, None) if p else (None, None) for p in self.pushing] + [(0, None)] * (2 * m)
+            res = linprog(cost, A_eq=A_eq, b_eq=b, bounds=bounds, method="highs")
+            if res.status != 0 or res.fun <= 1e-9:
+                return None
+            y = np.asarray(res.eqlin.marginals, float)
+        # keep only a certificate that is dual feasible to a safe margin
+        scale = max(1.0, float(np.abs(y).max()))
+        if np.any(self.A[:, self.pushing].T @ y > 1e-9 * scale) or \
+                np.any(np.abs(self.A[:, ~self.pushing].T @ y) > 1e-9 * scale):
+            return None
+        c = np.zeros(3)
+        for k, mass in enumerate(self.masses):
+            c -= mass * y[6 * k:6 * k + 3]
+        return c
 
     def forces(self, lam: np.ndarray) -> np.ndarray:
         out = np.zeros((self.ncontacts, 3))
-        for j, (ci, _, d, _, _) in enumerate(self.columns):
-            out[ci] += lam[j] * d
+        np.add.at(out, self.contact_of, lam[:, None] * self.directions)
         return out
 
     def check(self, lam: np.ndarray, g: np.ndarray) -> bool:
-        return bool(np.allclose(self.A @ lam, self.rhs(g), atol=1e-7 * max(1.0, float(np.abs(self.rhs(g)).max()))))
+        b = self.rhs(g)
+        return bool(np.allclose(self.A @ lam, b, atol=1e-7 * max(1.0, float(np.abs(b).max()))))
 
 
 def default_held(bodies: Sequence[Body], fixed: Sequence[int] = ()) -> int:
@@ -217,8 +343,11 @@ def equilibrium(bodies: Sequence[Body], contacts: Sequence[ContactPoint], gravit
 
 
 def classify(bodies: Sequence[Body], contacts: Sequence[ContactPoint], g: float = 9.81,
-             held: int | None = None, workcell_down: Sequence[float] = (0.0, 0.0, -1.0)) -> StabilityResult:
-    """TOTAL / PARTIAL / NONE over :data:`DIRECTIONS` (gravity magnitude ``g``)."""
+             held: int | None = None, workcell_down: Sequence[float] = (0.0, 0.0, -1.0),
+             exhaustive: bool = False) -> StabilityResult:
+    """TOTAL / PARTIAL / NONE over :data:`DIRECTIONS` (gravity magnitude ``g``).
+
+    ``exhaustive`` solves one programme per direction (no cone shortcuts; for tests)."""
     if len(bodies) <= 1:
         return StabilityResult("TOTAL", [(d.copy(), 0.0) for d in DIRECTIONS],
                                preferred=_closest(DIRECTIONS, workcell_down), held=0)
@@ -226,20 +355,26 @@ def classify(bodies: Sequence[Body], contacts: Sequence[ContactPoint], g: float 
     prog = _Programme(bodies, contacts, held)
     solved: dict[int, np.ndarray] = {}
     stable: list[tuple[np.ndarray, float]] = []
-    faces = {tuple(np.round(d * 1).astype(int)): i for i, d in enumerate(DIRECTIONS[:6])}
+    certificates: list[np.ndarray] = []
+    faces = {tuple(int(x) for x in np.round(d)): i for i, d in enumerate(DIRECTIONS[:6])}
     for i, d in enumerate(DIRECTIONS):
+        if not exhaustive and any(float(c @ d) * g > 1e-7 * max(1.0, float(np.linalg.norm(c)) * g) for c in certificates):
+            continue  # proven unstable by an earlier programme's dual
         lam = None
-        if i >= 6:
-            # a non-negative combination of stable face directions is stable
-            parts = [(faces[tuple(int(s) * e for e in row)], abs(d[k]))
-                     for k, row in enumerate(np.eye(3, dtype=int)) for s in [np.sign(d[k])] if s != 0]
+        if i >= 6 and not exhaustive:
+            # a non-negative combination of stable face directions is stable (convex cone)
+            parts = [(faces[tuple(int(np.sign(d[k])) * int(e) for e in np.eye(3, dtype=int)[k])], abs(float(d[k])))
+                     for k in range(3) if d[k] != 0]
             if all(j in solved for j, _ in parts):
-                lam = sum(w * solved[j] for j, w in parts)
-                if not prog.check(lam, g * d):
-                    lam = None
+                combo = sum(w * solved[j] for j, w in parts)
+                if isinstance(combo, np.ndarray) and prog.check(combo, g * d):
+                    lam = combo
         if lam is None:
             eq, lam = prog.solve(g * d)
             if not eq.stable:
+                cert = None if exhaustive else prog.certificate(g * d)
+                if cert is not None:
+                    certificates.append(cert)
                 continue
         assert lam is not None
         solved[i] = lam

@@ -1,0 +1,412 @@
+"""The planning engine: from an assembly model to an evaluated AND/OR graph (in memory).
+
+Steps (section III): contacts (given, or derived from the SSRs) -> liaison graph ->
+disassembly from the whole product by connected cuts with memoised nodes -> for
+each cut, the local constraints: the local depart space of each possible active
+half, a collision-free sweep along a depart direction chosen from it, the
+stability of both halves -> costs -> exact best plan, k best plans, plan count.
+
+Active and passive: the passive half stays (it holds the fixed part, if any); the
+active half is carried by the robot. When neither half holds a fixed part both
+roles are tried and the cheaper feasible one is kept (roles only change the cost
+of that one hyperarc, so the choice does not disturb the exact search).
+
+Frames: every vector is in the world frame of the assembled product; the depart
+direction is the direction in which the active half leaves (disassembly).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from highlap_mde.geometry.contacts import Contact, assembly_contacts, check_contacts
+from highlap_mde.planning import costs as cost_model
+from highlap_mde.planning.cutsets import Enumeration, enumerate_nodes
+from highlap_mde.planning.lds import DepartSpace, depart_space
+from highlap_mde.planning.liaison import LiaisonGraph, bits, popcount
+from highlap_mde.planning.search import TreePlan, best_plan, count_plans, k_best_plans
+from highlap_mde.planning.stability import DIRECTIONS, Body, ContactPoint, StabilityResult, classify, equilibrium
+
+__all__ = ["PlanOptions", "ArcResult", "NodeResult", "PlanResult", "run_planner"]
+
+_AXES = np.array([[0, 0, 1], [0, 0, -1], [1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0]], float)
+
+
+@dataclass
+class PlanOptions:
+    """What the planner does.
+
+    ``connectivity_only``: no geometry and no stability; every connected cut is a
+    hyperarc (for counting). ``weights``: criterion weights overriding the model's.
+    ``k_best``: how many best plans to keep. ``stable_only``: reject cuts with a half
+    that is stable in no orientation (NONE) instead of costing them. ``check_contacts``:
+    compare derived contacts with the meshes (warnings). ``progress``: a callable for
+    progress lines (stderr), used for large assemblies.
+    """
+
+    connectivity_only: bool = False
+    weights: Mapping[str, float] | None = None
+    k_best: int = 1
+    stable_only: bool = False
+    check_contacts: bool = True
+    progress: Callable[[str], None] | None = None
+
+
+@dataclass
+class ArcResult:
+    """One feasible hyperarc (masks over the component indices)."""
+
+    parent: int
+    active: int
+    passive: int
+    lds: str
+    depart: np.ndarray
+    terms: dict[str, float]
+    cost: float
+    relations: list[Any]
+
+
+@dataclass
+class NodeResult:
+    mask: int
+    stability: StabilityResult | None
+    cost: float
+
+
+@dataclass
+class PlanResult:
+    """Everything the planner found, before it becomes an ``andor`` model."""
+
+    components: list[Any]
+    graph: LiaisonGraph
+    enumeration: Enumeration
+    nodes: dict[int, NodeResult]
+    arcs: list[ArcResult]
+    plans: list[TreePlan]
+    plan_count: int
+    weights: dict[str, float]
+    warnings: list[Any] = field(default_factory=list)
+    timings: dict[str, float] = field(default_factory=dict)
+
+    def names(self, mask: int) -> list[str]:
+        return [self.components[i].name for i in bits(mask)]
+
+
+class _Context:
+    """Per-run caches: contacts by component pair, stability by node, LDS by half."""
+
+    def __init__(self, assembly: Any, options: PlanOptions) -> None:
+        self.assembly = assembly
+        self.options = options
+        self.components = list(assembly.components)
+        self.index = {id(c): i for i, c in enumerate(self.components)}
+        self.contacts: list[Contact] = assembly_contacts(assembly)
+        n = len(self.components)
+        self.pair_contacts: dict[tuple[int, int], list[Contact]] = {}
+        self.pair_relations: dict[tuple[int, int], list[Any]] = {}
+        for c in self.contacts:
+            i, j = self.index[id(c.p)], self.index[id(c.q)]
+            self.pair_contacts.setdefault((min(i, j), max(i, j)), []).append(c)
+        for r in assembly.relations:
+            if r.p is None or r.q is None:
+                continue
+            i, j = self.index[id(r.p)], self.index[id(r.q)]
+            self.pair_relations.setdefault((min(i, j), max(i, j)), []).append(r)
+        self.graph = LiaisonGraph(n, list(self.pair_contacts), [c.name for c in self.components])
+        self.fixed = 0
+        for i, c in enumerate(self.components):
+            if c.fixed:
+                self.fixed |= 1 << i
+        gvec = list(assembly.gravity) if len(assembly.gravity) == 3 else [0.0, 0.0, -9.81]
+        g = np.asarray(gvec, float)
+        self.g = float(np.linalg.norm(g)) or 9.81
+        self.down = g / np.linalg.norm(g) if np.linalg.norm(g) > 0 else np.array([0.0, 0.0, -1.0])
+        self.weights = cost_model.weights_of(assembly, options.weights)
+        self._stability: dict[int, StabilityResult] = {}
+        self._eq: dict[tuple[int, tuple[float, ...]], bool] = {}
+        self._lds: dict[tuple[int, int], DepartSpace] = {}
+        self._bodies: list[Body] | None = None
+        self.checker: Any = None
+        self.timings: dict[str, float] = {"contacts": 0.0, "geometry": 0.0, "lds": 0.0, "sweeps": 0.0,
+                                          "stability": 0.0, "enumeration": 0.0, "search": 0.0}
+        self.hierarchy = self._hierarchy_groups()
+
+    # ------------------------------------------------------------------ hierarchy
+    def _hierarchy_groups(self) -> list[int]:
+        groups: list[int] = []
+        root = self.assembly.hierarchy
+
+        def walk(sub: Any) -> int:
+            mask = 0
+            for c in sub.components:
+                if id(c) in self.index:
+                    mask |= 1 << self.index[id(c)]
+            for child in sub.children:
+                mask |= walk(child)
+            if mask:
+                groups.append(mask)
+            return mask
+
+        if root is not None:
+            walk(root)
+        return groups
+
+    def allowed(self, mask: int) -> bool:
+        """The global constraint: every hierarchy group is inside, outside or around the node."""
+        for g in self.hierarchy:
+            inter = mask & g
+            if inter and inter != g and mask & ~g:
+                return False
+        return True
+
+    # ------------------------------------------------------------------ geometry
+    def geometry(self) -> None:
+        from highlap_mde.geometry.collision import SweepChecker
+        from highlap_mde.geometry.csg import component_mesh, convex_pieces
+
+        t0 = time.perf_counter()
+        self.checker = SweepChecker([convex_pieces(c) for c in self.components])
+        bodies = []
+        for c in self.components:
+            mesh = component_mesh(c)
+            com = mesh.center_mass if mesh.is_volume else mesh.bounds.mean(axis=0)
+            bodies.append(Body(c.name, float(c.mass), tuple(float(x) for x in com)))
+        self._bodies = bodies
+        self.timings["geometry"] += time.perf_counter() - t0
+
+    # ------------------------------------------------------------------ normals
+    def normals(self, passive: int, active: int) -> np.ndarray:
+        """Contact normals between the halves, from the passive half into the active one."""
+        out = []
+        for i in bits(passive):
+            for j in bits(self.graph.adjacency[i] & active):
+                for c in self.pair_contacts[(min(i, j), max(i, j))]:
+                    p = self.index[id(c.p)]
+                    out.append(c.normal if p == i else -c.normal)
+        return np.array(out).reshape(-1, 3)
+
+    def lds(self, passive: int, active: int) -> DepartSpace:
+        key = (passive, active)
+        ds = self._lds.get(key)
+        if ds is None:
+            t0 = time.perf_counter()
+            ds = self._lds[key] = depart_space(self.normals(passive, active))
+            self.timings["lds"] += time.perf_counter() - t0
+        return ds
+
+    def relations_between(self, a: int, b: int) -> list[Any]:
+        out = []
+        for i in bits(a):
+            for j in bits(self.graph.adjacency[i] & b):
+                out.extend(self.pair_relations.get((min(i, j), max(i, j)), []))
+        out.sort(key=lambda r: list(self.assembly.relations).index(r))
+        return out
+
+    # ------------------------------------------------------------------ stability
+    def _system(self, mask: int) -> tuple[list[Body], list[ContactPoint], int]:
+        assert self._bodies is not None
+        idx = list(bits(mask))
+        local = {i: k for k, i in enumerate(idx)}
+        bodies = [self._bodies[i] for i in idx]
+        points = []
+        for i in idx:
+            for j in bits(self.graph.adjacency[i] & mask):
+                if j < i:
+                    continue
+                for c in self.pair_contacts[(i, j)]:
+                    p, q = self.index[id(c.p)], self.index[id(c.q)]
+                    mu = 0.0 if c.frictionless else min(float(c.p.friction), float(c.q.friction))
+                    attached = c.attachment != "no_attach"
+                    for v in c.region:
+                        points.append(ContactPoint(local[p], local[q], tuple(v), tuple(c.normal), mu, attached))
+        fixed = [local[i] for i in idx if self.fixed >> i & 1]
+        held = fixed[0] if fixed else max(range(len(bodies)), key=lambda k: (bodies[k].mass, -k))
+        return bodies, points, held
+
+    def stability(self, mask: int) -> StabilityResult:
+        res = self._stability.get(mask)
+        if res is None:
+            t0 = time.perf_counter()
+            bodies, points, held = self._system(mask)
+            res = self._stability[mask] = classify(bodies, points, self.g, held, self.down)
+            self.timings["stability"] += time.perf_counter() - t0
+        return res
+
+    def stable_in(self, mask: int, down: np.ndarray) -> bool:
+        """Whether the subassembly is stable with gravity along the unit vector ``down``."""
+        if popcount(mask) == 1:
+            return True
+        key = (mask, tuple(np.round(down, 9).tolist()))
+        ok = self._eq.get(key)
+        if ok is None:
+            res = self.stability(mask)
+            for d, _ in res.stable:
+                if float(d @ down) > 1 - 1e-9:
+                    ok = True
+                    break
+            else:
+                if any(float(d @ down) > 1 - 1e-9 for d in DIRECTIONS):
+                    ok = False  # a searched direction that was not stable
+                else:
+                    t0 = time.perf_counter()
+                    bodies, points, held = self._system(mask)
+                    ok = equilibrium(bodies, points, self.g * down, held).stable
+                    self.timings["stability"] += time.perf_counter() - t0
+            self._eq[key] = ok
+        return ok
+
+    def node_cost(self, mask: int) -> float:
+        if popcount(mask) == 1 or self.options.connectivity_only:
+            return 0.0
+        if self.fixed & mask:
+            # held in the fixture, the subassembly only ever sees the workcell's gravity
+            return self.weights["stability"] * (0.0 if self.stable_in(mask, self.down) else 1.0)
+        return self.weights["stability"] * (1.0 - self.stability(mask).fraction)
+
+    # ------------------------------------------------------------------ one cut
+    def evaluate(self, parent: int, a: int, b: int) -> ArcResult | None:
+        roles = []
+        if self.fixed & a:
+            if self.fixed & b:
+                return None  # both halves hold fixed parts: neither can move
+            roles.append((b, a))
+        elif self.fixed & b:
+            roles.append((a, b))
+        else:
+            roles += [(a, b), (b, a)]
+        best: ArcResult | None = None
+        for active, passive in roles:
+            arc = self.evaluate_role(parent, active, passive)
+            if arc is not None and (best is None or arc.cost < best.cost - 1e-12):
+                best = arc
+        return best
+
+    def evaluate_role(self, parent: int, active: int, passive: int) -> ArcResult | None:
+        ds = self.lds(passive, active)
+        rel = self.relations_between(active, passive)
+        if self.options.connectivity_only:
+            depart = ds.central if np.linalg.norm(ds.central) > 0 else np.zeros(3)
+            return ArcResult(parent, active, passive, ds.kind, depart, {k: 0.0 for k in cost_model.CRITERIA}, 0.0,
+                             rel)
+        if ds.kind == "point":
+            return None
+        assert self.checker is not None
+        t0 = time.perf_counter()
+        moving, other = list(bits(active)), list(bits(passive))
+        if self.checker.interpenetrates(moving, other):
+            self.timings["sweeps"] += time.perf_counter() - t0
+            return None  # the local depart space is empty: the halves overlap in place
+        if self.options.stable_only and (self.stability(active).kind == "NONE"
+                                         or self.stability(passive).kind == "NONE"):
+            return None
+        candidates = self._candidates(ds, passive)
+        depart = None
+        for d in candidates:
+            if self.checker.sweep_free(moving, other, d):
+                depart = d
+                break
+        self.timings["sweeps"] += time.perf_counter() - t0
+        if depart is None:
+            return None
+        terms = self.terms(parent, active, passive, depart)
+        return ArcResult(parent, active, passive, ds.kind, depart, terms,
+                         cost_model.weighted(terms, self.weights), rel)
+
+    def _operation_down(self, passive: int, depart: np.ndarray) -> np.ndarray:
+        """The gravity direction of the operation (see :mod:`costs`)."""
+        if self.fixed & passive:
+            return self.down
+        ideal = -depart
+        if self.stable_in(passive, ideal):
+            return ideal
+        stable = self.stability(passive).stable
+        if not stable:
+            return ideal
+        return max((d for d, _ in stable), key=lambda d: float(d @ ideal))
+
+    def preferred_down(self, mask: int) -> np.ndarray:
+        if self.fixed & mask:
+            return self.down
+        res = self.stability(mask)
+        if res.preferred is None:
+            return self.down
+        return res.stable[res.preferred][0]
+
+    def _candidates(self, ds: DepartSpace, passive: int) -> list[np.ndarray]:
+        up = -self.down if self.fixed & passive else None
+        cands: list[np.ndarray] = []
+        central = ds.central
+        if np.linalg.norm(central) > 0:
+            cands.append(central)
+            if ds.lineality > 0:
+                cands.append(-central)
+        for v in list(_AXES) + list(ds.normals):
+            if ds.contains(v, 1e-9):
+                cands.append(np.asarray(v, float))
+        unique: list[np.ndarray] = []
+        for v in cands:
+            v = v / np.linalg.norm(v)
+            if not any(float(v @ u) > 1 - 1e-9 for u in unique):
+                unique.append(v)
+        if up is not None:
+            unique.sort(key=lambda v: -float(v @ up))  # stable sort: the central one first among equals
+        return unique
+
+    def terms(self, parent: int, active: int, passive: int, depart: np.ndarray) -> dict[str, float]:
+        down = self._operation_down(passive, depart)
+        n_parent = popcount(parent)
+        n_all = len(self.components)
+        stab = 0.5 * (not self.stable_in(passive, down)) + 0.5 * (not self.stable_in(parent, down))
+        sep = (popcount(active) - 1) / (n_parent - 1) if n_parent > 1 else 0.0
+        sizes = sorted((popcount(active), popcount(passive)))
+        sequential = sizes[0] == 1 and sizes[1] > 1
+        par = (1.0 / (n_all - 1)) if (sequential and n_all > 1) else 0.0
+        cos_dir = float(np.clip(-depart @ down, -1, 1))
+        directionality = (1 - cos_dir) / 2
+        if self.fixed & passive:
+            reo = 0.0
+        else:
+            reo = (1 - float(np.clip(down @ self.preferred_down(passive), -1, 1))) / 2
+        return {"stability": stab, "separability": sep, "parallelism": par,
+                "directionality": round(directionality, 12), "reorientations": round(reo, 12)}
+
+
+def run_planner(assembly: Any, options: PlanOptions | None = None) -> PlanResult:
+    """Plan ``assembly`` (a loaded ``assembly.Assembly``); see the module docstring."""
+    options = options or PlanOptions()
+    t_start = time.perf_counter()
+    t0 = time.perf_counter()
+    ctx = _Context(assembly, options)
+    warnings = []
+    if options.check_contacts and not options.connectivity_only:
+        warnings = check_contacts(ctx.contacts)
+    ctx.timings["contacts"] = time.perf_counter() - t0
+    if not options.connectivity_only:
+        ctx.geometry()
+    progress = options.progress if len(ctx.components) > 12 else None
+    t0 = time.perf_counter()
+    enum = enumerate_nodes(ctx.graph, accept=ctx.evaluate, allowed=ctx.allowed if ctx.hierarchy else None,
+                           progress=progress)
+    nodes = {m: NodeResult(m, None if options.connectivity_only or popcount(m) == 1 else ctx.stability(m),
+                           ctx.node_cost(m)) for m in enum.nodes}
+    ctx.timings["enumeration"] = time.perf_counter() - t0 - ctx.timings["lds"] - ctx.timings["sweeps"] \
+        - ctx.timings["stability"]
+    t0 = time.perf_counter()
+    arcs: list[ArcResult] = [c.payload for cs in enum.cuts.values() for c in cs]
+    node_cost = {m: n.cost for m, n in nodes.items()}
+    if options.k_best > 1:
+        plans = k_best_plans(node_cost, arcs, enum.root, options.k_best)
+    else:
+        one = best_plan(node_cost, arcs, enum.root)
+        plans = [one] if one is not None else []
+    count = count_plans(arcs, enum.root)
+    ctx.timings["search"] = time.perf_counter() - t0
+    ctx.timings["total"] = time.perf_counter() - t_start
+    return PlanResult(ctx.components, ctx.graph, enum, nodes, arcs, plans, count, ctx.weights, warnings,
+                      ctx.timings)
+
