@@ -30,7 +30,7 @@ shaft never grows beyond its radius) and *circumscribed* (edges tangent to the
 circle, vertices at r / cos(pi / N)) for a cylinder that is subtracted (a hole
 never shrinks below its radius). Tessellation therefore never eats into a
 clearance: a shaft of radius r_s in a hole of radius r_h keeps at least
-r_h - r_s everywhere, and gains at most 2 * CHORD_TOLERANCE. Which role a
+r_h - r_s everywhere, and gains at most about 2 * CHORD_TOLERANCE. Which role a
 cylinder plays is its *polarity*: positive at the top of the tree, flipped for
 every operand after the first of a ``Difference``. Spheres are geodesic
 (manifold3d's refined octahedron, vertices on the sphere); a subtracted sphere
@@ -49,7 +49,11 @@ the edge, outside the edge). Parallel prisms that cut one piece (the holes of a
 plate) are first separated by their bisector planes, so that each hole only
 splits its own cell (coaxial prisms, a bore and its counterbore, share one, and
 the wider is cut first); a plate with k holes of N sides gives about k * N
-pieces (the Cranfield side plates: 180 and 200).
+pieces (the Cranfield side plates: 180 and 200). That is the least an exact
+decomposition can do: a convex piece can border at most one side of a convex
+hole (two would put the chord between them, inside the hole, into the piece).
+A piece that is itself a right prism along B's axis (a plate cell) is cut in 2D:
+its cross-section is clipped to each wedge and extruded again.
 A subtracted convex solid that is not a prism (a sphere, a convex mesh) is
 removed by its hull facets. A non-convex ``MeshFile`` part is its hull minus
 its pockets (hull minus part), each pocket decomposed the same way, which is
