@@ -14,7 +14,7 @@ from highlap_mde.errors import CodegenError
 from highlap_mde.runtime.conditions import STATE_LITERALS, TOOL_KINDS
 from highlap_mde.runtime.program import COMPUTED_FRAMES
 
-__all__ = ["pyfloat", "pyframe", "pystr", "pycondition", "slug", "frame_values", "Names"]
+__all__ = ["pyfloat", "pyframe", "pystr", "pycondition", "slug", "frame_values", "Names", "comment"]
 
 
 def pyfloat(value: Any) -> str:
@@ -41,6 +41,20 @@ def pystr(value: Any) -> str:
     """A double-quoted Python string literal."""
     s = str(value).replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n")
     return f'"{s}"'
+
+
+def comment(text: Any, indent: int = 0, width: int = 100, first: str = "") -> str:
+    """``text`` as ``#`` comment lines wrapped at ``width`` (no trailing newline);
+    ``first`` starts the first line, later lines align under the text."""
+    import textwrap
+
+    pad = " " * indent
+    lines = textwrap.wrap(" ".join(str(text).split()), width=max(20, width - indent - 2 - len(first)))
+    if not lines:
+        return f"{pad}# {first}".rstrip()
+    out = [f"{pad}# {first}{lines[0]}"]
+    out.extend(f"{pad}# {' ' * len(first)}{line}" for line in lines[1:])
+    return "\n".join(out)
 
 
 def slug(value: Any) -> str:

@@ -22,10 +22,10 @@ def _vec(values: Any, digits: int = 4) -> str:
 
 
 def _filters() -> dict[str, Any]:
-    from highlap_mde.codegen.pyexpr import pycondition, pyfloat, pyframe, pystr, slug
+    from highlap_mde.codegen.pyexpr import comment, pycondition, pyfloat, pyframe, pystr, slug
 
     return {"fmt": _fmt, "vec": _vec, "pyfloat": pyfloat, "pyframe": pyframe, "pystr": pystr,
-            "pycondition": pycondition, "slug": slug}
+            "pycondition": pycondition, "slug": slug, "comment": comment}
 
 
 #: every filter the templates may use, registered in this one place
