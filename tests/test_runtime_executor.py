@@ -161,3 +161,20 @@ def test_unknown_successor_is_rejected() -> None:
     bad = dataclasses.replace(task.primitives[0], successors=("nowhere",))
     with pytest.raises(ValueError, match="nowhere"):
         dataclasses.replace(task, primitives=(bad, *task.primitives[1:]))
+
+
+def test_sensor_readings_addressed_as_table_ii_writes_them() -> None:
+    from highlap_mde.runtime import read_sensor
+
+    task = peg_in_hole()
+    robot = KinematicRobot()
+    robot.begin_task(task)
+    assert read_sensor(robot, task, "S_Ep(peg)") == "no_peg"
+    assert read_sensor(robot, task, "S_Ig(gripper)") == "off"
+    assert read_sensor(robot, task, "S_Ip(gripper)") == FRAMES["init"]
+    # the hole entry (the tip at `hole`) is at z = 0.15 - 0.05; the TCP at init at z = 0.30
+    assert read_sensor(robot, task, "S_Ip(TCP.z)") == pytest.approx(0.20)
+    assert read_sensor(robot, task, "S_Ip(peg_tip.z)") == pytest.approx(-0.10)  # the part at its grasp, tip at z = 0
+    assert read_sensor(robot, task, "S_Ef(gripper)") == 0.0
+    with pytest.raises(ValueError, match="S_<kind>"):
+        read_sensor(robot, task, "Ef gripper")

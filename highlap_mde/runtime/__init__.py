@@ -45,6 +45,7 @@ from highlap_mde.runtime.executor import (
     ProgramReport,
     TaskReport,
     execute_primitive,
+    read_sensor,
     run_program,
     run_task,
 )
@@ -75,5 +76,5 @@ __all__ = [
     "OPERATORS", "OperateTool", "ParamRef", "Primitive", "PrimitiveOutcome", "ProgramReport", "Readings",
     "Robot", "SENSOR_KINDS", "STATE_LITERALS", "Sa", "SensorRef", "Sf", "St", "TCP", "TIP", "TaskGeometry",
     "TaskReport", "TaskSpec", "all_of", "any_of", "execute_primitive", "frame", "not_", "param",
-    "run_program", "run_task",
+    "read_sensor", "run_program", "run_task",
 ]

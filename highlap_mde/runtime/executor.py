@@ -9,10 +9,18 @@ emergency and destroy sensors. :func:`run_task` follows successors;
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
-from highlap_mde.runtime.conditions import STATE_LITERALS, Comparison, Condition, FrameRef, ParamRef
+from highlap_mde.runtime.conditions import (
+    STATE_LITERALS,
+    Comparison,
+    Condition,
+    FrameRef,
+    ParamRef,
+    SensorRef,
+)
 from highlap_mde.runtime.geometry import SEARCH_FRAMES, TaskGeometry
 from highlap_mde.runtime.pose import IDENTITY, norm
 from highlap_mde.runtime.program import (
@@ -36,6 +44,7 @@ __all__ = [
     "execute_primitive",
     "run_task",
     "run_program",
+    "read_sensor",
     "MAX_PRIMITIVE_RUNS",
 ]
 
@@ -155,6 +164,31 @@ class Evaluation:
     def timed_out(self) -> bool:
         return self.elapsed() >= self.g.param("timeout") - 1e-9
 
+    # ---------------------------------------------------------------- reading
+    def read(self, sensor: SensorRef | str) -> Any:
+        """The value of one observable property, addressed as Table II writes it:
+        ``read("S_Ef(gripper)")`` (N), ``read("S_Ep(peg)")`` (``interrupt``/``no_peg``),
+        ``read("S_Ip(gripper)")`` (the TCP frame), ``read("S_Ip(peg_tip.z)")`` (m)."""
+        if isinstance(sensor, str):
+            m = re.fullmatch(r"\s*S_(\w+)\(([\w.]+)\)\s*", sensor)
+            if m is None:
+                raise ConditionError(f"{sensor!r}: write a sensor reading as S_<kind>(<property>)")
+            sensor = SensorRef(m[1], m[2])
+        kind, prop = sensor.kind, sensor.property
+        if kind == "Ip":
+            base, _, measure = prop.partition(".")
+            if base not in ("gripper", "TCP", "peg_tip"):
+                raise ConditionError(f"S_Ip({prop}) is not in the vocabulary (docs/skill-primitives.md)")
+            point = self.tip() if base == "peg_tip" else self.r.tcp.position
+            if measure == "z":
+                return self.g.height(point)
+            if measure == "xy":
+                return self.g.lateral(point)
+            return self.r.tcp if base != "peg_tip" else point
+        if kind == "Ep" and prop == "object":
+            return self.r.part_pose
+        return self._state(kind, prop)
+
     # ---------------------------------------------------------------- compare
     def compare(self, term: Comparison) -> bool:
         kind, prop, op = term.sensor.kind, term.sensor.property, term.op
@@ -252,6 +286,13 @@ class Evaluation:
             if op in ("le", "lt"):
                 return mine <= threshold + tol
         return _order(mine, op, threshold)
+
+
+def read_sensor(robot: Robot, task: TaskSpec, sensor: SensorRef | str) -> Any:
+    """The robot's current reading of ``sensor`` in the frames of ``task``
+    (``read_sensor(robot, TASK, "S_Ef(gripper)")``)."""
+    readings = robot.read()
+    return Evaluation(TaskGeometry(task), readings, readings.time).read(sensor)
 
 
 def _order(a: float, op: str, b: float) -> bool:
