@@ -3,21 +3,172 @@
 from __future__ import annotations
 
 import argparse
+import shutil
+import subprocess
+import time
+from pathlib import Path
+from typing import Any
 
 from highlap_mde.cli import Log, Outcome
-from highlap_mde.commands._common import not_built
+from highlap_mde.errors import PlanningError, ValidationError
 
 NAME = "plan"
 HELP = "plan every feasible assembly sequence of an assembly model into an AND/OR graph and pick the best plan (section III)"
 
+DEFAULT_OUTPUT = Path("highlap-out")
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("model", metavar="MODEL", help="the input model file")
-    parser.add_argument("-o", "--output", metavar="DIR", help="the output folder")
+    parser.add_argument("model", metavar="MODEL", help="the input model file (*.assembly.xmi)")
+    parser.add_argument("-o", "--output", metavar="DIR",
+                        help="the output folder (default: ./highlap-out/<name>/ in the current folder); "
+                             "it receives <name>.andor.xmi, <name>.plan.txt (Fig. 6), <name>.andor.dot and, "
+                             "when Graphviz 'dot' is installed, <name>.andor.svg")
+    parser.add_argument("-k", "--k-best", type=int, default=1, metavar="K",
+                        help="keep the K best plans in the AND/OR graph (default 1)")
+    parser.add_argument("-w", "--weight", action="append", default=[], metavar="CRITERION=VALUE",
+                        help="override a cost weight (stability, separability, parallelism, directionality, "
+                             "reorientations); repeatable; default: the model's CostWeights, else 1")
+    parser.add_argument("--connectivity-only", action="store_true",
+                        help="no geometry and no stability: every connected cut is a hyperarc")
+    parser.add_argument("--write-contacts", action="store_true",
+                        help="also write the assembly with the derived physical contacts (derived=true) as "
+                             "<name>.assembly.xmi into the output folder, for viewing in Eclipse; the AND/OR "
+                             "graph then refers to that copy")
+
+
+def _model_name(path: Path) -> str:
+    name = path.name
+    for suffix in (".assembly.xmi", ".xmi"):
+        if name.endswith(suffix):
+            return name[: -len(suffix)]
+    return path.stem
+
+
+def _weights(items: list[str]) -> dict[str, float]:
+    from highlap_mde.planning.costs import CRITERIA
+
+    out = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or key not in CRITERIA:
+            raise PlanningError(f"--weight {item!r}: expected CRITERION=VALUE with CRITERION one of "
+                                f"{', '.join(CRITERIA)}")
+        try:
+            out[key] = float(value)
+        except ValueError as exc:
+            raise PlanningError(f"--weight {item!r}: {value!r} is not a number") from exc
+        if out[key] < 0:
+            raise PlanningError(f"--weight {item!r}: a weight must not be negative")
+    return out
+
+
+def _ssr(s: Any) -> str:
+    from highlap_mde.geometry.contacts import ssr_text
+
+    return ssr_text(s)
+
+
+def _names(node: Any) -> list[str]:
+    return [c.name for c in node.components]
 
 
 def run(args: argparse.Namespace, log: Log) -> Outcome:
-    return not_built(NAME)
+    from highlap_mde.geometry.contacts import write_contacts
+    from highlap_mde.model.resource import ModelSet, write_atomic
+    from highlap_mde.model.validation import has_errors, validate
+    from highlap_mde.planning import PlanOptions, plan_with_result, render_dot, render_plan_text
+
+    model = Path(args.model)
+    weights = _weights(args.weight)
+    if args.k_best < 1:
+        raise PlanningError("--k-best must be at least 1")
+    models = ModelSet()
+    diagnostics = validate(model, models)
+    if has_errors(diagnostics):
+        errors = [d for d in diagnostics if d.severity == "error"]
+        raise ValidationError(f"{model}: {len(errors)} error(s); nothing was written", str(model),
+                              errors[0].line, diagnostics=diagnostics)
+    assembly = models.load(model, expected="assembly.Assembly")
+    name = _model_name(model)
+    out = Path(args.output) if args.output else DEFAULT_OUTPUT / name
+    t0 = time.perf_counter()
+    options = PlanOptions(connectivity_only=args.connectivity_only, weights=weights or None, k_best=args.k_best,
+                          progress=log)
+    graph, result = plan_with_result(assembly, options)
+    seconds = time.perf_counter() - t0
+    if not graph.plans:
+        raise PlanningError(f"{model}: no feasible assembly plan: the AND/OR graph has {len(graph.nodes)} nodes "
+                            f"and {len(graph.hyperarcs)} hyperarcs but the whole product cannot be reached; "
+                            f"check the relations and the geometry", str(model))
+    # everything is computed: now write, each file atomically
+    written = []
+    if args.write_contacts:
+        write_contacts(assembly, result_contacts(result))
+        written.append(models.save(assembly, out / f"{name}.assembly.xmi"))
+    written.append(models.save(graph, out / f"{name}.andor.xmi"))
+    text = render_plan_text(graph)
+    write_atomic(out / f"{name}.plan.txt", text.encode())
+    written.append(out / f"{name}.plan.txt")
+    dot = render_dot(graph)
+    write_atomic(out / f"{name}.andor.dot", dot.encode())
+    written.append(out / f"{name}.andor.dot")
+    svg_note = ""
+    if shutil.which("dot"):
+        proc = subprocess.run(["dot", "-Tsvg"], input=dot.encode(), capture_output=True, check=False)
+        if proc.returncode == 0:
+            write_atomic(out / f"{name}.andor.svg", proc.stdout)
+            written.append(out / f"{name}.andor.svg")
+        else:
+            svg_note = f"dot failed: {proc.stderr.decode(errors='replace').strip()}"
+    else:
+        svg_note = "Graphviz 'dot' is not installed: no SVG"
+    best = graph.plans[0]
+    best_plan = []
+    for h in best.hyperarcs:
+        best_plan.append({
+            "number": h.number,
+            "parent": _names(h.parent),
+            "active": _names(h.active),
+            "passive": _names(h.passive),
+            "ssr": [_ssr(s) for s in h.ssrs],
+            "lds": h.localDepartSpace.name,
+            "depart": [float(x) for x in h.departDirection],
+            "stability": h.stability.name if h.stability is not None else None,
+            "node_cost": float(h.parent.nodeCost),
+            "arc_cost": float(h.arcCost),
+        })
+    document = {
+        "ok": True,
+        "model": str(model),
+        "output": [str(p) for p in written],
+        "nodes": len(graph.nodes),
+        "hyperarcs": len(graph.hyperarcs),
+        "plans": int(graph.planCount),
+        "seconds": round(seconds, 4),
+        "timings": {k: round(v, 4) for k, v in result.timings.items()},
+        "weights": result.weights,
+        "best_cost": float(best.totalCost),
+        "best_plan": best_plan,
+        "warnings": [d.as_dict() for d in result.warnings],
+    }
+    if svg_note:
+        document["note"] = svg_note
+    lines = [str(d) for d in result.warnings]
+    lines.append(f"{model}: {len(graph.nodes)} nodes, {len(graph.hyperarcs)} hyperarcs, {graph.planCount} plans "
+                 f"in {seconds:.2f} s; best plan cost {best.totalCost:.5f}:")
+    for k, step in enumerate(best_plan, start=1):
+        lines.append(f"  {k}. {', '.join(step['active'])} -> {', '.join(step['passive'])} "
+                     f"({step['lds']}, depart {tuple(round(x, 3) for x in step['depart'])}, {step['stability']})")
+    lines += [f"wrote {p}" for p in written]
+    if svg_note:
+        lines.append(svg_note)
+    return Outcome(document, "\n".join(lines), 0)
+
+
+def result_contacts(result: Any) -> list[Any]:
+    """The contacts the planner used (given or derived)."""
+    return list(getattr(result, "contacts", []))
 
 
 COMMAND = (NAME, HELP, add_arguments, run)

@@ -30,7 +30,14 @@ from highlap_mde.planning.cutsets import Enumeration, enumerate_nodes
 from highlap_mde.planning.lds import DepartSpace, depart_space
 from highlap_mde.planning.liaison import LiaisonGraph, bits, popcount
 from highlap_mde.planning.search import TreePlan, best_plan, count_plans, k_best_plans
-from highlap_mde.planning.stability import DIRECTIONS, Body, ContactPoint, StabilityResult, classify, equilibrium
+from highlap_mde.planning.stability import (
+    DIRECTIONS,
+    Body,
+    ContactPoint,
+    StabilityResult,
+    classify,
+    equilibrium,
+)
 
 __all__ = ["PlanOptions", "ArcResult", "NodeResult", "PlanResult", "run_planner"]
 
@@ -92,6 +99,7 @@ class PlanResult:
     weights: dict[str, float]
     warnings: list[Any] = field(default_factory=list)
     timings: dict[str, float] = field(default_factory=dict)
+    contacts: list[Contact] = field(default_factory=list)
 
     def names(self, mask: int) -> list[str]:
         return [self.components[i].name for i in bits(mask)]
@@ -392,7 +400,7 @@ def run_planner(assembly: Any, options: PlanOptions | None = None) -> PlanResult
     t0 = time.perf_counter()
     enum = enumerate_nodes(ctx.graph, accept=ctx.evaluate, allowed=ctx.allowed if ctx.hierarchy else None,
                            progress=progress)
-    nodes = {m: NodeResult(m, None if options.connectivity_only or popcount(m) == 1 else ctx.stability(m),
+    nodes = {m: NodeResult(m, None if options.connectivity_only else ctx.stability(m),
                            ctx.node_cost(m)) for m in enum.nodes}
     ctx.timings["enumeration"] = time.perf_counter() - t0 - ctx.timings["lds"] - ctx.timings["sweeps"] \
         - ctx.timings["stability"]
@@ -408,5 +416,5 @@ def run_planner(assembly: Any, options: PlanOptions | None = None) -> PlanResult
     ctx.timings["search"] = time.perf_counter() - t0
     ctx.timings["total"] = time.perf_counter() - t_start
     return PlanResult(ctx.components, ctx.graph, enum, nodes, arcs, plans, count, ctx.weights, warnings,
-                      ctx.timings)
+                      ctx.timings, ctx.contacts)
 
