@@ -148,8 +148,13 @@ def _stab(node: Any) -> str:
     return node.stability.name if node.stability is not None else "NONE"
 
 
+def _r(x: float) -> float:
+    return round(float(x), 5) + 0.0
+
+
 def plan_blocks(graph: Any, plan: Any = None) -> list[PlanBlock]:
-    """The Fig. 6 blocks of a plan (default: the best), in execution order."""
+    """The Fig. 6 blocks of a plan (default: the best), in execution order; costs are
+    rounded to the five decimals the text prints, so text and blocks carry the same."""
     if plan is None:
         if not graph.plans:
             raise PlanningError("the AND/OR graph holds no plan: the assembly cannot be assembled")
@@ -159,14 +164,14 @@ def plan_blocks(graph: Any, plan: Any = None) -> list[PlanBlock]:
     def child(node: Any, role: str) -> NodeBlock:
         h = made_by.get(id(node))
         depart = h.localDepartSpace.name.upper() if h is not None else "SPACE"
-        return NodeBlock(node.number, _elements(node), float(node.nodeCost), _stab(node), depart, role)
+        return NodeBlock(node.number, _elements(node), _r(node.nodeCost), _stab(node), depart, role)
 
     out = []
     for h in plan.hyperarcs:
-        parent = NodeBlock(h.parent.number, _elements(h.parent), float(h.parent.nodeCost),
+        parent = NodeBlock(h.parent.number, _elements(h.parent), _r(h.parent.nodeCost),
                            (h.stability.name if h.stability is not None else _stab(h.parent)),
                            h.localDepartSpace.name.upper())
-        out.append(PlanBlock(parent, float(h.arcCost), [fig6_ssr(s) for s in h.ssrs],
+        out.append(PlanBlock(parent, _r(h.arcCost), [fig6_ssr(s) for s in h.ssrs],
                              child(h.active, "active"), child(h.passive, "passive")))
     return out
 

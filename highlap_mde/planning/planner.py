@@ -294,6 +294,14 @@ class _Context:
                 best = arc
         return best
 
+    def depart_kind(self, passive: int, active: int) -> str:
+        """The kind of local depart space of the active half: ``empty`` when the halves
+        interpenetrate in the assembled pose (the contacts contradict the geometry)."""
+        assert self.checker is not None
+        if self.checker.interpenetrates(list(bits(active)), list(bits(passive))):
+            return "empty"
+        return self.lds(passive, active).kind
+
     def evaluate_role(self, parent: int, active: int, passive: int) -> ArcResult | None:
         ds = self.lds(passive, active)
         rel = self.relations_between(active, passive)
