@@ -22,7 +22,7 @@ assembly along ``d`` plus :data:`MARGIN`, which clears any half.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -70,6 +70,26 @@ def _piece(points: np.ndarray) -> Piece:
     return Piece(pts, pts.min(axis=0), pts.max(axis=0), _fcl_convex(pts))
 
 
+class _LazyPieces:
+    """Pieces built into FCL objects on first use (most never are: cheaper tests decide)."""
+
+    def __init__(self, vertices: Sequence[np.ndarray]) -> None:
+        self.vertices = list(vertices)
+        self._built: dict[int, Piece] = {}
+
+    def __len__(self) -> int:
+        return len(self.vertices)
+
+    def __getitem__(self, k: int) -> Piece:
+        piece = self._built.get(k)
+        if piece is None:
+            piece = self._built[k] = _piece(self.vertices[k])
+        return piece
+
+    def __iter__(self) -> Iterator[Piece]:
+        return (self[k] for k in range(len(self)))
+
+
 def shrink_convex(vertices: np.ndarray, delta: float) -> np.ndarray:
     """The vertices of a convex polytope with every facet moved inward by ``delta`` (m).
 
@@ -110,20 +130,23 @@ class SweepChecker:
                     for comp in pieces]
         self.shrink = shrink
         self.margin = margin
-        self._fixed: dict[int, list[Piece]] = {}
+        self._fixed: dict[int, _LazyPieces] = {}
+        self._fixed_boxes: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._planes: dict[tuple[int, bool], list[tuple[np.ndarray, np.ndarray]]] = {}
         self._shrunk: dict[int, list[np.ndarray]] = {}
-        self._shrunk_pieces: dict[int, list[Piece]] = {}
-        self._swept: dict[tuple[int, tuple[float, ...]], list[Piece]] = {}
+        self._shrunk_pieces: dict[int, _LazyPieces] = {}
+        self._swept: dict[tuple[int, int, tuple[float, ...]], Piece] = {}
+        self._boxes: dict[tuple[int, tuple[float, ...]], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self._pair: dict[tuple[int, int, tuple[float, ...]], bool] = {}
         self._start: dict[tuple[int, int], bool] = {}
         allpts = np.vstack([v for comp in self.raw for v in comp]) if any(self.raw) else np.zeros((1, 3))
         self._all = allpts
         self.queries = 0
 
-    def fixed(self, i: int) -> list[Piece]:
+    def fixed(self, i: int) -> _LazyPieces:
         out = self._fixed.get(i)
         if out is None:
-            out = self._fixed[i] = [_piece(v) for v in self.raw[i]]
+            out = self._fixed[i] = _LazyPieces(self.raw[i])
         return out
 
     def shrunk(self, i: int) -> list[np.ndarray]:
@@ -132,23 +155,37 @@ class SweepChecker:
             out = self._shrunk[i] = [shrink_convex(v, self.shrink) for v in self.raw[i]]
         return out
 
-    def shrunk_pieces(self, i: int) -> list[Piece]:
+    def shrunk_pieces(self, i: int) -> _LazyPieces:
         out = self._shrunk_pieces.get(i)
         if out is None:
-            out = self._shrunk_pieces[i] = [_piece(v) for v in self.shrunk(i)]
+            out = self._shrunk_pieces[i] = _LazyPieces(self.shrunk(i))
         return out
 
-    def swept(self, i: int, d: np.ndarray) -> list[Piece]:
+    def _swept_boxes(self, i: int, d: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Bounding boxes (lo, hi) of every swept piece of component i, and the lengths."""
         key = (i, _key(d))
-        out = self._swept.get(key)
-        if out is None:
-            proj = self._all @ d
-            out = []
+        boxes = self._boxes.get(key)
+        if boxes is None:
+            top = float((self._all @ d).max())
+            los, his, lengths = [], [], []
             for v in self.shrunk(i):
-                length = float(proj.max() - (v @ d).min()) + self.margin
-                out.append(_piece(np.vstack([v, v + length * d])))
-            self._swept[key] = out
-        return out
+                length = top - float((v @ d).min()) + self.margin
+                los.append(np.minimum(v.min(axis=0), v.min(axis=0) + length * d))
+                his.append(np.maximum(v.max(axis=0), v.max(axis=0) + length * d))
+                lengths.append(length)
+            boxes = self._boxes[key] = (np.array(los).reshape(-1, 3), np.array(his).reshape(-1, 3),
+                                        np.array(lengths))
+        return boxes
+
+    def swept_piece(self, i: int, k: int, d: np.ndarray) -> Piece:
+        """The hull of piece k of component i swept along d (built on first use)."""
+        key = (i, k, _key(d))
+        piece = self._swept.get(key)
+        if piece is None:
+            v = self.shrunk(i)[k]
+            length = float(self._swept_boxes(i, d)[2][k])
+            piece = self._swept[key] = _piece(np.vstack([v, v + length * d]))
+        return piece
 
     def _pieces_collide(self, moving: list[Piece], other: list[Piece]) -> bool:
         if not moving or not other:
@@ -174,15 +211,85 @@ class SweepChecker:
         key = (moving, other, _key(d))
         hit = self._pair.get(key)
         if hit is None:
-            hit = self._pair[key] = self._pieces_collide(self.swept(moving, d), self.fixed(other))
+            hit = self._pair[key] = self._sweep_hits(moving, other, d)
         return not hit
+
+    def _sweep_hits(self, moving: int, other: int, d: np.ndarray) -> bool:
+        mlo, mhi, _ = self._swept_boxes(moving, d)
+        fixed = self.fixed_boxes(other)
+        if len(mlo) == 0 or len(fixed[0]) == 0:
+            return False
+        olo, ohi = fixed
+        overlap = np.all(mlo[:, None, :] <= ohi[None, :, :], axis=2) & np.all(olo[None, :, :] <= mhi[:, None, :], axis=2)
+        moving_planes, moving_verts = self.planes(moving, shrunk=True), self.shrunk(moving)
+        other_planes, other_verts = self.planes(other, shrunk=False), self.raw[other]
+        for k, j in zip(*np.nonzero(overlap), strict=True):
+            # an exact, cheap test first: a facet plane of either piece that stays between
+            # them during the whole sweep (its normal does not turn toward the motion)
+            a, b = moving_planes[k]
+            sel = a @ d <= 1e-12
+            if sel.any() and np.any((other_verts[j] @ a[sel].T).min(axis=0) + b[sel] > 1e-12):
+                continue
+            a, b = other_planes[j]
+            sel = a @ d >= -1e-12
+            if sel.any() and np.any((moving_verts[k] @ a[sel].T).min(axis=0) + b[sel] > 1e-12):
+                continue
+            self.queries += 1
+            if _collide(self.swept_piece(moving, int(k), d).obj, self.fixed(other)[j].obj):
+                return True
+        return False
+
+    def _overlap_hits(self, a: int, b: int) -> bool:
+        """Whether the shrunk pieces of a intersect the pieces of b in place."""
+        sa, ra = self.shrunk(a), self.raw[b]
+        if not sa or not ra:
+            return False
+        alo = np.array([v.min(axis=0) for v in sa])
+        ahi = np.array([v.max(axis=0) for v in sa])
+        blo, bhi = self.fixed_boxes(b)
+        overlap = np.all(alo[:, None, :] <= bhi[None, :, :], axis=2) & np.all(blo[None, :, :] <= ahi[:, None, :], axis=2)
+        pa, pb = self.planes(a, shrunk=True), self.planes(b, shrunk=False)
+        for k, j in zip(*np.nonzero(overlap), strict=True):
+            n, off = pa[k]
+            if len(n) and np.any((ra[j] @ n.T).min(axis=0) + off > 1e-12):
+                continue
+            n, off = pb[j]
+            if len(n) and np.any((sa[k] @ n.T).min(axis=0) + off > 1e-12):
+                continue
+            self.queries += 1
+            if _collide(self.shrunk_pieces(a)[k].obj, self.fixed(b)[j].obj):
+                return True
+        return False
+
+    def planes(self, i: int, shrunk: bool) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Outward unit facet normals a and offsets b (a.x + b <= 0 inside) of each piece."""
+        key = (i, shrunk)
+        out = self._planes.get(key)
+        if out is None:
+            out = []
+            for v in (self.shrunk(i) if shrunk else self.raw[i]):
+                try:
+                    eq = ConvexHull(v).equations
+                    out.append((eq[:, :3], eq[:, 3]))
+                except Exception:  # a flat piece: no separating planes of its own
+                    out.append((np.zeros((0, 3)), np.zeros(0)))
+            self._planes[key] = out
+        return out
+
+    def fixed_boxes(self, i: int) -> tuple[np.ndarray, np.ndarray]:
+        out = self._fixed_boxes.get(i)
+        if out is None:
+            raw = self.raw[i]
+            out = self._fixed_boxes[i] = (np.array([v.min(axis=0) for v in raw]).reshape(-1, 3),
+                                          np.array([v.max(axis=0) for v in raw]).reshape(-1, 3))
+        return out
 
     def pair_interpenetrates(self, a: int, b: int) -> bool:
         """Whether components ``a`` and ``b`` overlap by more than the shrink in place."""
         key = (min(a, b), max(a, b))
         hit = self._start.get(key)
         if hit is None:
-            hit = self._start[key] = self._pieces_collide(self.shrunk_pieces(a), self.fixed(b))
+            hit = self._start[key] = self._overlap_hits(a, b)
         return hit
 
     def interpenetrates(self, moving: Sequence[int], other: Sequence[int]) -> bool:

@@ -5,7 +5,7 @@ assembled product, metres; normals are unit vectors from c_p toward c_q):
 
 * ``against`` (face F_p on face F_q): one ``face_face`` contact whose region is the
   overlap of the two face outlines (rectangles of width x height, or discs of the
-  given radius drawn as 16-gons) in F_p's plane; the normal is F_p's outward normal
+  given radius drawn as inscribed octagons) in F_p's plane; the normal is F_p's outward normal
   (z of its frame), which points from p toward q.
 * ``fits`` (a shaft of one part in a hole of the other): the cylindrical contact
   as :data:`FIT_NORMALS` line contacts spaced evenly around the axis, each a segment
@@ -53,7 +53,7 @@ __all__ = [
 #: line contacts around the axis of a fit
 FIT_NORMALS = 8
 #: sides of the polygon that stands for a disc-shaped face
-DISC_SIDES = 16
+DISC_SIDES = 8
 #: how far (m) a derived contact vertex may be from either part's surface
 PROXIMITY_TOLERANCE = 2e-4
 

@@ -138,6 +138,7 @@ class _Context:
         self._stability: dict[int, StabilityResult] = {}
         self._eq: dict[tuple[int, tuple[float, ...]], bool] = {}
         self._lds: dict[tuple[int, int], DepartSpace] = {}
+        self._lds_by_normals: dict[bytes, DepartSpace] = {}
         self._bodies: list[Body] | None = None
         self.checker: Any = None
         self.timings: dict[str, float] = {"contacts": 0.0, "geometry": 0.0, "lds": 0.0, "sweeps": 0.0,
@@ -203,7 +204,12 @@ class _Context:
         ds = self._lds.get(key)
         if ds is None:
             t0 = time.perf_counter()
-            ds = self._lds[key] = depart_space(self.normals(passive, active))
+            N = self.normals(passive, active)
+            shape_key = np.unique(np.round(N, 9), axis=0).tobytes() if len(N) else b""
+            ds = self._lds_by_normals.get(shape_key)
+            if ds is None:
+                ds = self._lds_by_normals[shape_key] = depart_space(N)
+            self._lds[key] = ds
             self.timings["lds"] += time.perf_counter() - t0
         return ds
 
@@ -230,7 +236,7 @@ class _Context:
                     p, q = self.index[id(c.p)], self.index[id(c.q)]
                     mu = 0.0 if c.frictionless else min(float(c.p.friction), float(c.q.friction))
                     attached = c.attachment != "no_attach"
-                    for v in c.region:
+                    for v in _decimate(c.region):
                         points.append(ContactPoint(local[p], local[q], tuple(v), tuple(c.normal), mu, attached))
         fixed = [local[i] for i in idx if self.fixed >> i & 1]
         held = fixed[0] if fixed else max(range(len(bodies)), key=lambda k: (bodies[k].mass, -k))
@@ -354,22 +360,29 @@ class _Context:
         return res.stable[res.preferred][0]
 
     def _candidates(self, ds: DepartSpace, passive: int) -> list[np.ndarray]:
-        up = -self.down if self.fixed & passive else None
-        cands: list[np.ndarray] = []
+        """Depart directions to try, in order: the cone's central direction (and its
+        opposite when the cone holds a line), then the workcell axes and the contact
+        normals that lie in the cone; with a fixtured passive half, most upward first."""
+        cands = []
         central = ds.central
         if np.linalg.norm(central) > 0:
-            cands.append(central)
+            cands.append(central[None, :])
             if ds.lineality > 0:
-                cands.append(-central)
-        for v in list(_AXES) + list(ds.normals):
-            if ds.contains(v, 1e-9):
-                cands.append(np.asarray(v, float))
-        unique: list[np.ndarray] = []
-        for v in cands:
-            v = v / np.linalg.norm(v)
-            if not any(float(v @ u) > 1 - 1e-9 for u in unique):
-                unique.append(v)
-        if up is not None:
+                cands.append(-central[None, :])
+        more = np.vstack([_AXES, ds.normals]) if len(ds.normals) else _AXES
+        if len(ds.normals):
+            more = more[np.all(more @ ds.normals.T >= -1e-9, axis=1)]
+        cands.append(more)
+        V = np.vstack(cands)
+        V = V / np.linalg.norm(V, axis=1, keepdims=True)
+        keep = np.ones(len(V), bool)
+        dots = V @ V.T
+        for i in range(1, len(V)):
+            if np.any(dots[i, :i][keep[:i]] > 1 - 1e-9):
+                keep[i] = False
+        unique = [v for v in V[keep]]
+        if self.fixed & passive:
+            up = -self.down
             unique.sort(key=lambda v: -float(v @ up))  # stable sort: the central one first among equals
         return unique
 
@@ -390,6 +403,19 @@ class _Context:
             reo = (1 - float(np.clip(down @ self.preferred_down(passive), -1, 1))) / 2
         return {"stability": stab, "separability": sep, "parallelism": par,
                 "directionality": round(directionality, 12), "reorientations": round(reo, 12)}
+
+
+#: the most vertices of one contact region that the stability programme uses
+MAX_REGION_VERTICES = 8
+
+
+def _decimate(region: np.ndarray) -> np.ndarray:
+    """At most :data:`MAX_REGION_VERTICES` vertices of a (convex, ordered) region, evenly
+    spaced along it: an inscribed polygon, so the support it gives is never larger."""
+    if len(region) <= MAX_REGION_VERTICES:
+        return region
+    idx = np.round(np.linspace(0, len(region), MAX_REGION_VERTICES, endpoint=False)).astype(int)
+    return region[idx]
 
 
 def run_planner(assembly: Any, options: PlanOptions | None = None) -> PlanResult:

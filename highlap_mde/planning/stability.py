@@ -280,7 +280,23 @@ class _Programme:
             return Equilibrium(False), None
         return Equilibrium(True, float(np.max(self.normal_forces(lam), initial=0.0)), self.forces(lam)), lam
 
+    def decide(self, g: np.ndarray) -> tuple[bool, np.ndarray | None]:
+        """(stable, certificate): the elastic programme's verdict and, when unstable, the
+        Farkas certificate of :meth:`certificate` (None if it is not safely dual feasible)."""
+        if not self.free:
+            return True, None
+        if len(self.directions) == 0:
+            return bool(np.allclose(g, 0)), None
+        cert, fun = self._elastic_solve(g)
+        scale = max(1.0, float(np.abs(self.rhs(g)).max()))
+        return (fun <= 1e-9 * scale), cert
+
     def certificate(self, g: np.ndarray) -> np.ndarray | None:
+        """A vector c with ``c . g' > 0`` for every gravity vector g' proven unstable (see
+        :meth:`_elastic_solve`), or None."""
+        return self._elastic_solve(g)[0]
+
+    def _elastic_solve(self, g: np.ndarray) -> tuple[np.ndarray | None, float]:
         """A vector c with ``c . g' > 0`` for every gravity vector g' proven unstable, from
         the dual of the elastic programme ``min sum|s|: A lam + s = b(g)`` (Farkas).
 
@@ -297,25 +313,30 @@ class _Programme:
                 col_lo = np.concatenate([np.where(self.pushing, 0.0, -np.inf), np.zeros(2 * m)])
                 self._elastic = _DirectLP(cost, A, b, b, col_lo, np.full(nvar + 2 * m, np.inf))
             ok, _, y, fun = self._elastic.solve(m, b)
-            if not ok or fun <= 1e-9:
-                return None
+            if not ok:
+                return None, math.inf
+            if fun <= 1e-9:
+                return None, fun
         else:
             cost = np.concatenate([np.zeros(nvar), np.ones(2 * m)])
             A_eq = np.hstack([self.A, np.eye(m), -np.eye(m)])
             bounds = [(0, None) if p else (None, None) for p in self.pushing] + [(0, None)] * (2 * m)
             res = linprog(cost, A_eq=A_eq, b_eq=b, bounds=bounds, method="highs")
-            if res.status != 0 or res.fun <= 1e-9:
-                return None
+            if res.status != 0:
+                return None, math.inf
+            fun = float(res.fun)
+            if fun <= 1e-9:
+                return None, fun
             y = np.asarray(res.eqlin.marginals, float)
         # keep only a certificate that is dual feasible to a safe margin
         scale = max(1.0, float(np.abs(y).max()))
         if np.any(self.A[:, self.pushing].T @ y > 1e-9 * scale) or \
                 np.any(np.abs(self.A[:, ~self.pushing].T @ y) > 1e-9 * scale):
-            return None
+            return None, fun
         c = np.zeros(3)
         for k, mass in enumerate(self.masses):
             c -= mass * y[6 * k:6 * k + 3]
-        return c
+        return c, fun
 
     def forces(self, lam: np.ndarray) -> np.ndarray:
         out = np.zeros((self.ncontacts, 3))
@@ -370,12 +391,21 @@ def classify(bodies: Sequence[Body], contacts: Sequence[ContactPoint], g: float 
                 if isinstance(combo, np.ndarray) and prog.check(combo, g * d):
                     lam = combo
         if lam is None:
-            eq, lam = prog.solve(g * d)
-            if not eq.stable:
-                cert = None if exhaustive else prog.certificate(g * d)
-                if cert is not None:
-                    certificates.append(cert)
-                continue
+            if exhaustive:
+                eq, lam = prog.solve(g * d)
+                if not eq.stable:
+                    continue
+            else:
+                # decide with the elastic programme first: when unstable its dual is the
+                # certificate; when stable, solve for the smallest largest force
+                verdict, cert = prog.decide(g * d)
+                if not verdict:
+                    if cert is not None:
+                        certificates.append(cert)
+                    continue
+                eq, lam = prog.solve(g * d)
+                if not eq.stable:
+                    continue
         assert lam is not None
         solved[i] = lam
         stable.append((d.copy(), float(np.max(prog.normal_forces(lam), initial=0.0))))
