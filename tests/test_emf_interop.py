@@ -3,7 +3,8 @@
 What we write, EMF loads with every reference resolved and no Diagnostician error;
 what EMF writes back (default options: defaults omitted, many-valued attributes as
 child elements), we load equal to the original. Covered are every shipped model
-(``examples/**/*.xmi``, ``generators/**/*.xmi``) and a generated "kitchen sink" set
+(``examples/``, ``generators/``, ``generated/``: every ``*.xmi``), what the stages write
+for Cranfield (slow), and a generated "kitchen sink" set
 that touches every concrete class, every attribute (non-default values, lists with
 repeated numbers, enums) and every reference (cross-document ones included) of the
 three packages, so that classes are covered before the stages that produce them exist.
@@ -284,7 +285,7 @@ def build_kitchen_sink(folder: Path) -> tuple[ModelSet, dict[str, Any], Sink]:
 
 
 def shipped_models() -> list[Path]:
-    return sorted(p for top in ("examples", "generators") for p in (REPO / top).glob("**/*.xmi"))
+    return sorted(p for top in ("examples", "generators", "generated") for p in (REPO / top).glob("**/*.xmi"))
 
 
 def check_emf(result: EmfResult) -> None:
@@ -539,6 +540,35 @@ def test_shipped_models_carry_relative_schema_locations() -> None:
         skip_or_fail("no shipped models yet (examples/**/*.xmi, generators/**/*.xmi)")
     for f in files:
         assert_schema_locations(f)
+
+
+@pytest.mark.slow
+def test_stage_outputs_round_trip_through_emf(emf: EmfTool, tmp_path: Path,
+                                              capsys: pytest.CaptureFixture[str]) -> None:
+    """The AND/OR graph and the task program the stages write for Cranfield."""
+    from highlap_mde.cli import main
+
+    example = REPO / "examples" / "cranfield"
+    if not (example / "cranfield.assembly.xmi").is_file():
+        skip_or_fail("examples/cranfield does not exist yet")
+    base = tmp_path / "in"
+    shutil.copytree(example, base / "cranfield")
+    out = base / "out"
+    steps = [["plan", "-o", str(out), str(base / "cranfield" / "cranfield.assembly.xmi")],
+             ["classify", "-o", str(out), str(out / "cranfield.andor.xmi")]]
+    for argv in steps:
+        code = main(argv)
+        captured = capsys.readouterr()
+        if code != 0 and "not built yet" in captured.out + captured.err:
+            pytest.skip(f"highlap {argv[0]} is not built yet")
+        assert code == 0, f"highlap {' '.join(argv)} failed:\n{captured.out}\n{captured.err}"
+    files = sorted(out.glob("*.xmi"))
+    assert files, f"the stages wrote no model into {out}"
+    for f in files:
+        assert_schema_locations(f)
+    result = emf.run(files, base=base, out=tmp_path / "emf")
+    check_emf(result)
+    compare_sets(load_all(files + [base / "cranfield" / "cranfield.assembly.xmi"]), base, tmp_path / "emf")
 
 
 def _write(path: Path, text: str) -> Path:
