@@ -438,17 +438,27 @@ def test_emf_saved_kitchen_sink_reloads_equal(sink: tuple[Path, ModelSet, dict[s
         assert diff is None, f"{document}: the EMF-saved copy differs: {diff}"
 
 
-def test_emf_writes_defaults_omitted_and_lists_as_elements(sink_emf: tuple[Path, EmfResult]) -> None:
+def test_emf_writes_defaults_omitted_and_lists_as_elements(sink: tuple[Path, ModelSet, dict[str, Any], Sink],
+                                                           sink_emf: tuple[Path, EmfResult]) -> None:
     """Pins the EMF behaviours that the loader must cope with (so a change in EMF shows)."""
+    folder = sink[0]
     out, result = sink_emf
     check_emf(result)
-    text = (out / KITCHEN_SINK["assembly.Assembly"]).read_text(encoding="utf-8")
-    root = etree.fromstring(text.encode())
+    xmi_id = "{http://www.omg.org/XMI}id"
+    ours = etree.parse(str(folder / KITCHEN_SINK["assembly.Assembly"])).getroot()
+    root = etree.parse(str(out / KITCHEN_SINK["assembly.Assembly"])).getroot()
     # many-valued attributes: one child element per value
     gravity = [el.text for el in root if isinstance(el.tag, str) and el.tag == "gravity"]
     assert len(gravity) == 3 and root.get("gravity") is None
-    # xmi:ids kept; hrefs in the other files relative, id fragments
-    assert root.get("{http://www.omg.org/XMI}id")
+    # xmi:ids kept, all of them
+    assert sorted(e.get(xmi_id) for e in ours.iter() if e.get(xmi_id)) == \
+        sorted(e.get(xmi_id) for e in root.iter() if e.get(xmi_id))
+    # a required attribute at its default is left out: a minimal feature's type="face"
+    emf_features = {e.get(xmi_id): e for e in root.iter("features")}
+    omitted = [e.get(xmi_id) for e in ours.iter("features")
+               if e.get("type") == "face" and emf_features[e.get(xmi_id)].get("type") is None]
+    assert omitted, "EMF wrote every required enum attribute at its default"
+    # hrefs across documents: relative path, id fragment
     andor = (out / KITCHEN_SINK["andor.AndOrGraph"]).read_text(encoding="utf-8")
     assert 'href="../assembly/sink.assembly.xmi#' in andor
 
