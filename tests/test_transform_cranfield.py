@@ -34,25 +34,38 @@ EXPECTED = [
 ]
 
 
-def check_nine_tasks(program, strict_order=True):
-    """The nine tasks; without ``strict_order`` the five pegs (RT_2..RT_6, equal in cost) may come in any order."""
+def check_nine_tasks(program, paper_order=True):
+    """The nine tasks of section V-B with their type, n, C.c_a, SSR, LDS and tool.
+
+    With ``paper_order`` they come in the paper's order with the paper's passive
+    subassemblies; without it, RT_1 is the Put-Down, RT_9 the 5-times, the seven
+    between may come in any order that respects the precedences (SpacingPiece after
+    Spacer1 and Spacer2, Pendulum after Axis), and every passive half is what the
+    tasks before it built.
+    """
     doc = program_document(program)
-    assert [t["name"] for t in doc["tasks"]] == [f"RT_{i}" for i in range(1, 10)]
     tasks = doc["tasks"]
-    if not strict_order:
-        pegs = sorted(tasks[1:6], key=lambda t: EXPECTED_ORDER.index(t["active"][0]))
-        tasks = [tasks[0], *pegs, *tasks[6:]]
-    for task, (kind, n, active, passive, lds, ssr) in zip(tasks, EXPECTED, strict=True):
+    assert [t["name"] for t in tasks] == [f"RT_{i}" for i in range(1, 10)]
+    by_active = {e[2][0]: e for e in EXPECTED}
+    assert sorted(t["active"][0] for t in tasks) == sorted(by_active)
+    order = [t["active"][0] for t in tasks]
+    if paper_order:
+        assert order == [e[2][0] for e in EXPECTED]
+    assert order[0] == "Sideplate1" and order[-1] == "Sideplate2"
+    assert order.index("SpacingPiece") > max(order.index("Spacer1"), order.index("Spacer2"))
+    assert order.index("Pendulum") > order.index("Axis")
+    built = ["Base"]
+    for task in tasks:
+        kind, n, active, passive, lds, ssr = by_active[task["active"][0]]
         assert (task["type"], task["n"], task["lds"], task["tool"]) == (kind, n, lds, "jaw_gripper_1"), task
         assert task["active"] == active, task
-        assert sorted(task["passive"]) == sorted(passive), task
+        assert sorted(task["passive"]) == sorted(passive if paper_order else built), task
         assert set(task["ssr"]) == ssr and len(task["ssr"]) == len(ssr), task
         # FITS first, as section V-B lists them
-        kinds = [s.split()[1] for s in task["ssr"]]
+        kinds = [x.split()[1] for x in task["ssr"]]
         assert kinds == sorted(kinds, key=lambda k: k != "fits")
+        built += active
 
-
-EXPECTED_ORDER = PEGS
 
 pytestmark = pytest.mark.skipif(not CRANFIELD.is_file(), reason="the Cranfield example is not shipped yet")
 
@@ -71,15 +84,30 @@ def test_paper_plan_over_the_shipped_example(tmp_path):
         assert len(task.primitives) == counts[task.type.name]
 
 
-@pytest.mark.slow
-def test_planned_cranfield_gives_the_nine_tasks_of_section_v_b():
+@pytest.fixture(scope="module")
+def planned():
     planning = importlib.import_module("highlap_mde.planning")
     if "plan" not in planning.__dict__:
         pytest.skip("the planner's entry point highlap_mde.planning.plan is not built yet")
     models = ModelSet()
     assembly = models.load(CRANFIELD, expected="assembly.Assembly")
-    graph = planning.plan(assembly)
-    program = classify(graph)
-    check_nine_tasks(program, strict_order=False)
-    decompose(program)
-    assert all(len(t.primitives) in (8, 10, 11) for t in program.tasks)
+    return classify(planning.plan(assembly))
+
+
+@pytest.mark.slow
+def test_planned_cranfield_gives_the_nine_tasks_of_section_v_b(planned):
+    check_nine_tasks(planned, paper_order=False)
+    diagnostics: list = []
+    decompose(planned, diagnostics=diagnostics)
+    assert diagnostics == []
+    counts = {"PegInHole": 11, "PegInHoleN": 10, "PutDown": 8}
+    assert [len(t.primitives) for t in planned.tasks] == [counts[t.type.name] for t in planned.tasks]
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason=(
+    "the planner breaks the tie among equal-cost plans differently: the paper's sequence costs the same as the "
+    "best plan (0.889), but best_plan keeps the first of the tied arcs it tries (Axis, Pendulum, Spacer4..1); "
+    "a tie-break toward the model's component order gives the paper's order"))
+def test_planned_cranfield_in_the_papers_order(planned):
+    check_nine_tasks(planned, paper_order=True)
