@@ -67,3 +67,13 @@ def test_committed_output_is_ruff_clean() -> None:
     run = subprocess.run([RUFF, "check", "--no-cache", "--no-force-exclude", str(GENERATED)],
                          capture_output=True, text=True, cwd=ROOT)
     assert run.returncode == 0, run.stdout + run.stderr
+
+
+if __name__ == "__main__":  # refresh the committed output: python tests/test_codegen_generated.py
+    import tempfile
+
+    for example in EXAMPLES:
+        with tempfile.TemporaryDirectory() as tmp:
+            example_file = ROOT / "examples" / example / f"{example}.assembly.xmi"
+            assert main(["decompose", str(example_file), "-o", str(Path(tmp) / "models")]) == 0
+            generate(Path(tmp) / "models" / f"{example}.tasks.xmi", GENERATED, [*DEFAULT_TARGETS, "class_diagram"])

@@ -6,8 +6,9 @@
   running each task on the kinematic test robot;
 * ``class_diagram`` — the metamodel as PlantUML and DOT (and SVG where ``dot`` is
   installed): Fig. 4 for the current metamodel;
-* ``task_report`` and ``andor_dot`` — the Table II report and the AND/OR graph,
-  rendered by the transform and planning stages' own functions when present.
+* ``task_report``, ``andor_dot`` and ``highlap_text`` — the Table II report, the
+  AND/OR graph (DOT, SVG) and the Fig. 6 text of the plan, rendered by the transform
+  and planning stages' own functions (one implementation each).
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import shutil
 import subprocess
 from typing import Any
 
-from highlap_mde.codegen.context import TaskContext, program_context
+from highlap_mde.codegen.context import TaskContext, package_name, program_context
 from highlap_mde.codegen.engine import Artefact, Generator, Task, register
 
 __all__ = ["PythonController", "ValidationTests", "ClassDiagram", "DEFAULT_TARGETS"]
@@ -26,6 +27,9 @@ DEFAULT_TARGETS: tuple[str, ...] = ("python_controller", "validation_tests")
 
 
 class _ProgramGenerator(Generator):
+    def folder(self, root: Any) -> str:
+        return package_name(root)
+
     def context(self, root: Any, source: str) -> dict[str, Any]:
         ctx = super().context(root, source)
         ctx.update(program_context(root))
@@ -158,10 +162,8 @@ class ClassDiagram(Generator):
 
     def artefacts(self, root: Any, source: str) -> list[Artefact]:
         out = super().artefacts(root, source)
-        dot = shutil.which("dot")
-        if dot:
-            text = next(a.text for a in out if a.path == "metamodel.dot")
-            svg = subprocess.run([dot, "-Tsvg"], input=text, capture_output=True, text=True, check=True).stdout
+        svg = _svg(next(a.text for a in out if a.path == "metamodel.dot"))
+        if svg is not None:
             out.append(Artefact("metamodel.svg", svg, self.target))
         return out
 
@@ -203,3 +205,74 @@ def _report_available() -> bool:
 if _report_available():
     register("task_report", TaskReport)
     DEFAULT_TARGETS = (*DEFAULT_TARGETS, "task_report")
+
+
+def _graph_of(program: Any) -> Any:
+    """The AND/OR graph the program's plan belongs to (None without a plan)."""
+    plan = program.plan
+    return plan.eContainer() if plan is not None else None
+
+
+def _svg(dot_text: str) -> str | None:
+    dot = shutil.which("dot")
+    if not dot:
+        return None
+    return subprocess.run([dot, "-Tsvg"], input=dot_text, capture_output=True, text=True, check=True).stdout
+
+
+class _AndOrDot(Task):
+    """The AND/OR graph as DOT (and SVG), rendered by the planner's own function (one implementation)."""
+
+    def artefacts(self, root: Any, **context: Any) -> Any:
+        from highlap_mde.planning.output import render_dot
+
+        graph = _graph_of(root)
+        if graph is None:
+            from highlap_mde.errors import CodegenError
+            from highlap_mde.model.resource import location
+
+            raise CodegenError("the task program refers to no plan; decompose a planned assembly",
+                               *location(root))
+        text = render_dot(graph)
+        yield Artefact(f"{context['package']}.andor.dot", text, self.generator.target)
+        svg = _svg(text)
+        if svg is not None:
+            yield Artefact(f"{context['package']}.andor.svg", svg, self.generator.target)
+
+
+class AndOrDot(_ProgramGenerator):
+    target = "andor_dot"
+    description = "the AND/OR graph of the plan as DOT (and SVG with graphviz), the chosen plan highlighted"
+    tasks = (_AndOrDot,)
+
+
+class _PlanText(Task):
+    """The HighLAP text of the chosen plan (Fig. 6), by the planner's own function."""
+
+    def artefacts(self, root: Any, **context: Any) -> Any:
+        from highlap_mde.planning.output import render_plan_text
+
+        graph = _graph_of(root)
+        if graph is not None:
+            yield Artefact(f"{context['package']}.plan.txt", render_plan_text(graph, root.plan),
+                           self.generator.target)
+
+
+class PlanText(_ProgramGenerator):
+    target = "highlap_text"
+    description = "the chosen plan in the HighLAP text layout of Fig. 6"
+    tasks = (_PlanText,)
+
+
+def _planner_outputs_available() -> bool:
+    try:
+        from highlap_mde.planning.output import render_dot, render_plan_text  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+if _planner_outputs_available():
+    register("andor_dot", AndOrDot)
+    register("highlap_text", PlanText)
+    DEFAULT_TARGETS = (*DEFAULT_TARGETS, "andor_dot", "highlap_text")

@@ -10,7 +10,7 @@ from highlap_mde.codegen.pyexpr import Names, pycondition, pyfloat, pyframe, pys
 from highlap_mde.errors import CodegenError
 from highlap_mde.runtime.program import COMPUTED_FRAMES
 
-__all__ = ["PrimitiveContext", "TaskContext", "program_context", "task_modules", "nominal_path"]
+__all__ = ["PrimitiveContext", "TaskContext", "program_context", "package_name", "task_modules", "nominal_path"]
 
 
 @dataclass
@@ -195,10 +195,17 @@ def task_modules(program: Any) -> list[TaskContext]:
     return [task_context(t, i) for i, t in enumerate(program.tasks, 1)]
 
 
+def package_name(program: Any) -> str:
+    """The Python package of a program: named after its assembly (``cranfield``),
+    else after the program."""
+    assembly = program.assembly
+    return slug(assembly.name if assembly is not None and assembly.name else program.name)
+
+
 def program_context(program: Any) -> dict[str, Any]:
     tasks = task_modules(program)
     sensors = [(str(s.name), s.kind.name if s.kind is not None else "") for s in program.sensors]
-    return {"program": program, "name": str(program.name), "package": slug(program.name), "tasks": tasks,
+    return {"program": program, "name": str(program.name), "package": package_name(program), "tasks": tasks,
             "sensors": sensors,
             "assembly": str(program.assembly.name) if program.assembly is not None else "",
             "library": str(program.library.name) if program.library is not None else ""}

@@ -1,0 +1,224 @@
+"""Robot task 1 of cranfield.andor: RT_1, PutDown.
+
+RT = <PutDown, C = {active: Sideplate1; passive: Base}, LDS = halfspace, Tool = jaw_gripper_1>
+SSR: Sideplate1.Face1 AGAINST Base.Face1
+SSR: Sideplate1.Face2 AGAINST Base.Face2
+SSR: Sideplate1.Face3 AGAINST Base.Face3
+Frames are TCP poses in the world frame of the workcell: Frame(x, y, z, qw, qx, qy, qz), metres.
+"""
+# Generated from cranfield.tasks.xmi by highlap-mde 0.1.0 (target python_controller).
+# Do not edit outside user-code regions; regenerate with `highlap generate`.
+
+from highlap_mde.runtime import (
+    ComplianceFrame,
+    Ef,
+    Ep,
+    Frame,
+    Ig,
+    Ip,
+    Move,
+    OperateTool,
+    Primitive,
+    Robot,
+    Sa,
+    Sf,
+    St,
+    TaskReport,
+    TaskSpec,
+    all_of,
+    any_of,
+    frame,
+    param,
+    run_task,
+)
+
+# region user: imports
+# endregion
+
+NAME = "RT_1"
+TYPE = "PutDown"
+
+FRAMES = {
+    "approach_grasp": Frame(0.0, 0.0, 0.07, 0.0, 0.0, 1.0, 0.0),
+    "grasp": Frame(0.0, 0.0, 0.02, 0.0, 0.0, 1.0, 0.0),
+    "depart_grasp": Frame(0.0, 0.0, 0.07, 0.0, 0.0, 1.0, 0.0),
+    "init": Frame(0.0, 0.0, 0.12000000000000001, 0.0, 0.0, 1.0, 0.0),
+    "approach_place": Frame(0.0, 0.0, 0.07, 0.0, 0.0, 1.0, 0.0),
+    "place": Frame(0.0, 0.0, 0.02, 0.0, 0.0, 1.0, 0.0),
+    "place_guard": Frame(0.0, 0.0, 0.015, 0.0, 0.0, 1.0, 0.0),
+    "depart_assembly": Frame(0.0, 0.0, 0.07, 0.0, 0.0, 1.0, 0.0),
+}
+
+PARAMETERS = {
+    "epsilon": 2.0,  # N: contact force threshold: a measured force at least this large is a contact
+    "force_limit": 100.0,  # N: destroy threshold: the destroy sensor fires above this contact force
+    "timeout": 30.0,  # s: time bound of every primitive (the timer fires TimeOut)
+    "pose_tolerance": 0.001,  # m: a pose equals a frame when its position is within this distance
+    "angle_tolerance": 0.01,  # rad: ... and its orientation within this angle
+    "approach_offset": 0.05,  # m: approach frames lie this far from their target along the depart direction
+    "depart_offset": 0.05,  # m: depart frames lie this far from the assembled pose along the depart direction
+    "tilt_angle": 0.1745,  # rad: tilt of the part in the tilted approach to a hole (10 degrees)
+    "search_step": 0.001,  # m: step of the square spiral search; a task with a positive clearance binds the clearance
+    "searcharea_xy": 0.005,  # m: half width of the search area; a task with a positive clearance binds search_clearances times the clearance
+    "search_clearances": 10.0,  # the search area in clearances (a count) (see searcharea_xy)
+    "hole_topz": 0.0,  # m: height of the hole entry in the hole frame (0 by definition; Table II names it)
+    "speed": 0.1,  # m/s: Cartesian speed of the TCP
+    "insertion_force": 10.0,  # N: pushing force of a HybridMove that frees tz (against the depart direction)
+    "screw_torque": 0.5,  # N m: tightening torque: the screwing goal
+    "grasp_depth": 0.01,  # m: how far the jaws reach below the top of the part (at most half its height)
+    "guard_overtravel": 0.005,  # m: guarded moves target a frame this far beyond the expected contact
+}
+
+PRIMITIVES = (
+    # 1. Transfer init to approach grasp
+    #    Table II row 1: free motion from the home pose init to above the part; the timer, emergency
+    #    and destroy sensors bound it explicitly.
+    Primitive(
+        "Transfer init to approach grasp",
+        Move("approach_grasp", Frame(0.0, 0.0, 0.07, 0.0, 0.0, 1.0, 0.0)),  # approach_grasp
+        sensors=("Ip", "Ig", "St", "Sa", "Sf"),
+        start=all_of(
+            Ip("gripper") == frame("init"),
+            Ig("gripper") == "off",
+            St("move") == "TimeOk",
+            Sa("emergency") == "Off",
+            Sf("destroy") == "Off",
+        ),
+        goal=any_of(
+            Ip("gripper") == frame("approach_grasp"),
+            St("move") == "TimeOut",
+            Sa("emergency") == "On",
+            Sf("destroy") == "On",
+        ),
+    ),
+    # 2. Transfer approach grasp to grasp
+    #    Table II row 2 (Move(Grasp_monitor)): down to the grasp pose, monitored by the light
+    #    barrier between the jaws.
+    Primitive(
+        "Transfer approach grasp to grasp",
+        Move("grasp", Frame(0.0, 0.0, 0.02, 0.0, 0.0, 1.0, 0.0)),  # grasp
+        sensors=("Ip", "Ep", "Ig"),
+        start=all_of(
+            Ip("gripper") == frame("approach_grasp"),
+            Ig("gripper") == "off",
+        ),
+        goal=Ep("peg") == "interrupt",
+    ),
+    # 3. Close gripper
+    #    Table II row 3: close the jaws, compliant along and about the tool axis (tool frame) so the
+    #    part pulls the gripper into line.
+    Primitive(
+        "Close gripper",
+        OperateTool(True),
+        sensors=("Ep", "Ig"),
+        start=all_of(
+            Ep("peg") == "interrupt",
+            Ig("gripper") == "off",
+        ),
+        goal=Ig("gripper") == "on",
+        cf=ComplianceFrame("", None, ("tz", "rx", "ry")),
+    ),
+    # 4. Transfer grasp to depart grasp
+    #    Table II row 4: lift the part; the goal names approach_grasp as printed, so depart_grasp is
+    #    bound to the pose of approach_grasp. Losing the part is a failure.
+    Primitive(
+        "Transfer grasp to depart grasp",
+        Move("depart_grasp", Frame(0.0, 0.0, 0.07, 0.0, 0.0, 1.0, 0.0)),  # depart_grasp
+        sensors=("Ep", "Ig", "Ip"),
+        start=all_of(
+            Ep("peg") == "interrupt",
+            Ig("gripper") == "on",
+        ),
+        goal=any_of(
+            Ep("peg") == "no_peg",
+            Ip("gripper") == frame("approach_grasp"),
+        ),
+    ),
+    # 5. Transfer depart grasp to approach place
+    #    Above the place, approach_offset along the normal of the AGAINST faces (the halfspace).
+    Primitive(
+        "Transfer depart grasp to approach place",
+        Move("approach_place", Frame(0.0, 0.0, 0.07, 0.0, 0.0, 1.0, 0.0)),  # approach_place
+        sensors=("Ip", "Ep", "Ig"),
+        start=all_of(
+            Ip("gripper") == frame("depart_grasp"),
+            Ep("peg") == "interrupt",
+            Ig("gripper") == "on",
+        ),
+        goal=any_of(
+            Ip("gripper") == frame("approach_place"),
+            Ep("peg") == "no_peg",
+        ),
+    ),
+    # 6. Transfer approach place to place (guarded)
+    #    Guarded move against the depart direction until the contact force reaches epsilon; the
+    #    target lies guard_overtravel beyond the place, compliant in tilt so the faces settle flat.
+    Primitive(
+        "Transfer approach place to place (guarded)",
+        Move("place_guard", Frame(0.0, 0.0, 0.015, 0.0, 0.0, 1.0, 0.0)),  # place_guard
+        sensors=("Ip", "Ep", "Ig", "Ef", "St"),
+        start=all_of(
+            Ip("gripper") == frame("approach_place"),
+            Ep("peg") == "interrupt",
+            Ig("gripper") == "on",
+        ),
+        goal=any_of(
+            Ep("peg") == "no_peg",
+            Ef("TCP") >= param("epsilon"),
+            St("move") == "TimeOut",
+        ),
+        cf=ComplianceFrame("", None, ("tz", "rx", "ry")),
+    ),
+    # 7. Open gripper
+    #    Release the part on its support.
+    Primitive(
+        "Open gripper",
+        OperateTool(False),
+        sensors=("Ep", "Ig", "Ef"),
+        start=all_of(
+            Ep("peg") == "interrupt",
+            Ig("gripper") == "on",
+            Ef("TCP") >= param("epsilon"),
+        ),
+        goal=Ig("gripper") == "off",
+    ),
+    # 8. Transfer to depart assembly
+    #    Retreat along the depart direction.
+    Primitive(
+        "Transfer to depart assembly",
+        Move("depart_assembly", Frame(0.0, 0.0, 0.07, 0.0, 0.0, 1.0, 0.0)),  # depart_assembly
+        sensors=("Ep", "Ig", "Ip"),
+        start=all_of(
+            Ep("peg") == "interrupt",
+            Ig("gripper") == "off",
+        ),
+        goal=Ip("TCP") == frame("depart_assembly"),
+    ),
+)
+
+TOOL_KINDS = {
+    "jaw_gripper_1": "jaw_gripper",
+}
+
+TASK = TaskSpec(
+    name=NAME,
+    type=TYPE,
+    primitives=PRIMITIVES,
+    frames=FRAMES,
+    parameters=PARAMETERS,
+    depart_direction=(0.0, 0.0, 1.0),
+    active=("Sideplate1",),
+    passive=("Base",),
+    tool="jaw_gripper_1",
+    tool_kinds=TOOL_KINDS,
+)
+
+
+def run(robot: Robot) -> TaskReport:
+    """Run this task on ``robot`` from its first primitive, following successors."""
+    # region user: before
+    # endregion
+    report = run_task(robot, TASK)
+    # region user: after
+    # endregion
+    return report

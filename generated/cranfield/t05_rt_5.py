@@ -1,0 +1,292 @@
+"""Robot task 5 of cranfield.andor: RT_5, PegInHole.
+
+RT = <PegInHole, C = {active: Spacer3; passive: Base, Sideplate1, Spacer4, Axis, Pendulum}, LDS = halfline, Tool = jaw_gripper_1>
+SSR: Spacer3.Shaft1 FITS Sideplate1.Hole3
+SSR: Spacer3.Face1 AGAINST Sideplate1.Face14
+Frames are TCP poses in the world frame of the workcell: Frame(x, y, z, qw, qx, qy, qz), metres.
+"""
+# Generated from cranfield.tasks.xmi by highlap-mde 0.1.0 (target python_controller).
+# Do not edit outside user-code regions; regenerate with `highlap generate`.
+
+from highlap_mde.runtime import (
+    TIP,
+    ComplianceFrame,
+    Ef,
+    Ep,
+    Frame,
+    HybridMove,
+    Ig,
+    Ip,
+    Move,
+    OperateTool,
+    Primitive,
+    Robot,
+    Sa,
+    Sf,
+    St,
+    TaskReport,
+    TaskSpec,
+    all_of,
+    any_of,
+    frame,
+    param,
+    run_task,
+)
+
+# region user: imports
+# endregion
+
+NAME = "RT_5"
+TYPE = "PegInHole"
+
+FRAMES = {
+    "approach_grasp": Frame(-0.07, -0.05, 0.08399999999999999, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
+    "grasp": Frame(-0.07, -0.05, 0.033999999999999996, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
+    "depart_grasp": Frame(-0.07, -0.05, 0.08399999999999999, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
+    "init": Frame(-0.07, -0.05, 0.134, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
+    "approach_hole": Frame(-0.0670485322061206, -0.05, 0.09174182898794789, 0.06161682018879215, -0.7044170408712598, -0.7044170408712598, 0.06161682018879215),
+    "approach_hole_tilt": Frame(-0.0670485322061206, -0.05, 0.09174182898794789, 0.06161682018879215, -0.7044170408712598, -0.7044170408712598, 0.06161682018879215),
+    "depart_hole_tilt": Frame(-0.0670485322061206, -0.05, 0.09174182898794789, 0.06161682018879215, -0.7044170408712598, -0.7044170408712598, 0.06161682018879215),
+    "hole": Frame(-0.07, -0.05, 0.041999999999999996, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
+    "assembly": Frame(-0.07, -0.05, 0.033999999999999996, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
+    "depart_assembly": Frame(-0.07, -0.05, 0.08399999999999999, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
+}
+
+PARAMETERS = {
+    "epsilon": 2.0,  # N: contact force threshold: a measured force at least this large is a contact
+    "force_limit": 100.0,  # N: destroy threshold: the destroy sensor fires above this contact force
+    "timeout": 30.0,  # s: time bound of every primitive (the timer fires TimeOut)
+    "pose_tolerance": 0.001,  # m: a pose equals a frame when its position is within this distance
+    "angle_tolerance": 0.01,  # rad: ... and its orientation within this angle
+    "approach_offset": 0.05,  # m: approach frames lie this far from their target along the depart direction
+    "depart_offset": 0.05,  # m: depart frames lie this far from the assembled pose along the depart direction
+    "tilt_angle": 0.1745,  # rad: tilt of the part in the tilted approach to a hole (10 degrees)
+    "search_step": 0.0002999999999999999,  # m: spiral search step: the clearance
+    "searcharea_xy": 0.002999999999999999,  # m: search area: search_clearances times the clearance
+    "search_clearances": 10.0,  # the search area in clearances (a count) (see searcharea_xy)
+    "hole_topz": 0.0,  # m: height of the hole entry in the hole frame (0 by definition; Table II names it)
+    "speed": 0.1,  # m/s: Cartesian speed of the TCP
+    "insertion_force": 10.0,  # N: pushing force of a HybridMove that frees tz (against the depart direction)
+    "screw_torque": 0.5,  # N m: tightening torque: the screwing goal
+    "grasp_depth": 0.01,  # m: how far the jaws reach below the top of the part (at most half its height)
+    "guard_overtravel": 0.005,  # m: guarded moves target a frame this far beyond the expected contact
+    "clearance": 0.0002999999999999999,  # m: hole radius minus shaft radius (the tightest fit of the task)
+    "all_engaged_z": 0.0,  # m: tip height at which every peg of the task has entered its hole
+}
+
+PRIMITIVES = (
+    # 1. Transfer init to approach grasp
+    #    Table II row 1: free motion from the home pose init to above the part; the timer, emergency
+    #    and destroy sensors bound it explicitly.
+    Primitive(
+        "Transfer init to approach grasp",
+        Move("approach_grasp", Frame(-0.07, -0.05, 0.08399999999999999, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0)),  # approach_grasp
+        sensors=("Ip", "Ig", "St", "Sa", "Sf"),
+        start=all_of(
+            Ip("gripper") == frame("init"),
+            Ig("gripper") == "off",
+            St("move") == "TimeOk",
+            Sa("emergency") == "Off",
+            Sf("destroy") == "Off",
+        ),
+        goal=any_of(
+            Ip("gripper") == frame("approach_grasp"),
+            St("move") == "TimeOut",
+            Sa("emergency") == "On",
+            Sf("destroy") == "On",
+        ),
+    ),
+    # 2. Transfer approach grasp to grasp
+    #    Table II row 2 (Move(Grasp_monitor)): down to the grasp pose, monitored by the light
+    #    barrier between the jaws.
+    Primitive(
+        "Transfer approach grasp to grasp",
+        Move("grasp", Frame(-0.07, -0.05, 0.033999999999999996, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0)),  # grasp
+        sensors=("Ip", "Ep", "Ig"),
+        start=all_of(
+            Ip("gripper") == frame("approach_grasp"),
+            Ig("gripper") == "off",
+        ),
+        goal=Ep("peg") == "interrupt",
+    ),
+    # 3. Close gripper
+    #    Table II row 3: close the jaws, compliant along and about the tool axis (tool frame) so the
+    #    part pulls the gripper into line.
+    Primitive(
+        "Close gripper",
+        OperateTool(True),
+        sensors=("Ep", "Ig"),
+        start=all_of(
+            Ep("peg") == "interrupt",
+            Ig("gripper") == "off",
+        ),
+        goal=Ig("gripper") == "on",
+        cf=ComplianceFrame("", None, ("tz", "rx", "ry")),
+    ),
+    # 4. Transfer grasp to depart grasp
+    #    Table II row 4: lift the part; the goal names approach_grasp as printed, so depart_grasp is
+    #    bound to the pose of approach_grasp. Losing the part is a failure.
+    Primitive(
+        "Transfer grasp to depart grasp",
+        Move("depart_grasp", Frame(-0.07, -0.05, 0.08399999999999999, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0)),  # depart_grasp
+        sensors=("Ep", "Ig", "Ip"),
+        start=all_of(
+            Ep("peg") == "interrupt",
+            Ig("gripper") == "on",
+        ),
+        goal=any_of(
+            Ep("peg") == "no_peg",
+            Ip("gripper") == frame("approach_grasp"),
+        ),
+    ),
+    # 5. Transfer depart grasp to approach hole
+    #    Table II row 5 (Move(Approach_assembly)): to the tilted approach above the hole;
+    #    approach_hole is bound to the pose of approach_hole_tilt, which the next row starts from.
+    Primitive(
+        "Transfer depart grasp to approach hole",
+        Move("approach_hole", Frame(-0.0670485322061206, -0.05, 0.09174182898794789, 0.06161682018879215, -0.7044170408712598, -0.7044170408712598, 0.06161682018879215)),  # approach_hole
+        sensors=("Ip", "Ep", "Ig"),
+        start=all_of(
+            Ip("gripper") == frame("depart_grasp"),
+            Ep("peg") == "interrupt",
+            Ig("gripper") == "on",
+        ),
+        goal=any_of(
+            Ip("gripper") == frame("approach_hole"),
+            Ep("peg") == "no_peg",
+        ),
+    ),
+    # 6. Transfer approach hole to hole (approaching)
+    #    Table II row 6 (Move(hole_monitor)): the tilted part moves down toward the hole, monitored
+    #    by the force sensor; the target lies beyond the contact (assembly) so that the contact, not
+    #    the arrival, ends it. Table II prints the free axes as 'tz, ry, ry', read as tz, rx, ry (as
+    #    in Close gripper). Then: inserting when the tip is below the entry, else departing.
+    Primitive(
+        "Transfer approach hole to hole (approaching)",
+        Move("assembly", Frame(-0.07, -0.05, 0.033999999999999996, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0)),  # assembly
+        sensors=("Ip", "Ep", "Ig", "Ef"),
+        start=all_of(
+            Ip("gripper") == frame("approach_hole_tilt"),
+            Ep("peg") == "interrupt",
+            Ig("gripper") == "on",
+        ),
+        goal=any_of(
+            Ep("peg") == "no_peg",
+            Ef("gripper") >= param("epsilon"),
+        ),
+        cf=ComplianceFrame("", None, ("tz", "rx", "ry")),
+        successors=("Inserting peg", "Transfer hole to depart hole (departing)"),
+    ),
+    # 7. Transfer hole to depart hole (departing)
+    #    Table II row 7: the tip met the surface beside the hole; rise back to the tilted approach
+    #    height (depart_tilt).
+    Primitive(
+        "Transfer hole to depart hole (departing)",
+        Move("depart_hole_tilt", Frame(-0.0670485322061206, -0.05, 0.09174182898794789, 0.06161682018879215, -0.7044170408712598, -0.7044170408712598, 0.06161682018879215)),  # depart_hole_tilt
+        sensors=("Ep", "Ig", "Ef", "Ip"),
+        start=all_of(
+            Ep("peg") == "interrupt",
+            Ig("gripper") == "on",
+            Ef("gripper") >= param("epsilon"),
+            Ip("TCP.z") >= param("hole_topz"),
+        ),
+        goal=any_of(
+            Ep("peg") == "no_peg",
+            Ip("TCP.z") >= frame("depart_hole_tilt"),
+        ),
+    ),
+    # 8. Transfer depart hole to approach hole-next (next_holeposition)
+    #    Table II row 8: the next position of the square spiral search (computed by the runtime,
+    #    step search_step) within searcharea_xy; then approaching again.
+    Primitive(
+        "Transfer depart hole to approach hole-next (next_holeposition)",
+        Move("hole_next"),  # hole_next
+        sensors=("Ep", "Ig", "Ip"),
+        start=all_of(
+            Ep("peg") == "interrupt",
+            Ig("gripper") == "on",
+            Ip("TCP.z") >= frame("approach_hole_tilt"),
+        ),
+        goal=any_of(
+            Ep("peg") == "no_peg",
+            Ip("TCP.xy") >= param("searcharea_xy"),
+            Ip("gripper") == frame("approach_hole_tilt_next"),
+        ),
+        successors=("Transfer approach hole to hole (approaching)",),
+    ),
+    # 9. Inserting peg
+    #    Table II row 9: the tip is in the hole; a hybrid motion to the assembled depth, position
+    #    controlled along the axis, compliant laterally and in tilt about the tip (the centre of
+    #    compliance), so the part straightens into the hole.
+    Primitive(
+        "Inserting peg",
+        HybridMove("assembly", Frame(-0.07, -0.05, 0.033999999999999996, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0)),  # assembly
+        sensors=("Ep", "Ig", "Ef", "Ip"),
+        start=all_of(
+            Ep("peg") == "interrupt",
+            Ig("gripper") == "on",
+            Ef("TCP") >= param("epsilon"),
+            Ip("peg_tip.z") < param("hole_topz"),
+        ),
+        goal=any_of(
+            Ep("peg") == "no_peg",
+            Ip("peg_tip") == "in_hole",
+        ),
+        coc=TIP,
+        coc_frame=Frame(0.0, 0.0, 0.016999999999999994, 1.0, 0.0, 0.0, 0.0),
+        cf=ComplianceFrame("hole", Frame(-0.07, -0.05, 0.041999999999999996, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0), ("tx", "ty", "rx", "ry")),
+    ),
+    # 10. Open gripper
+    #    Table II row 10: release the part at the assembled depth.
+    Primitive(
+        "Open gripper",
+        OperateTool(False),
+        sensors=("Ep", "Ig", "Ip"),
+        start=all_of(
+            Ep("peg") == "interrupt",
+            Ig("gripper") == "on",
+            Ip("peg_tip") == "in_hole",
+        ),
+        goal=Ig("gripper") == "off",
+    ),
+    # 11. Transfer to depart assembly
+    #    Table II row 11: retreat along the depart direction.
+    Primitive(
+        "Transfer to depart assembly",
+        Move("depart_assembly", Frame(-0.07, -0.05, 0.08399999999999999, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0)),  # depart_assembly
+        sensors=("Ep", "Ig", "Ip"),
+        start=all_of(
+            Ep("peg") == "interrupt",
+            Ig("gripper") == "off",
+            Ip("peg_tip") == "in_hole",
+        ),
+        goal=Ip("TCP") == frame("depart_assembly"),
+    ),
+)
+
+TOOL_KINDS = {
+    "jaw_gripper_1": "jaw_gripper",
+}
+
+TASK = TaskSpec(
+    name=NAME,
+    type=TYPE,
+    primitives=PRIMITIVES,
+    frames=FRAMES,
+    parameters=PARAMETERS,
+    depart_direction=(0.0, 0.0, 1.0),
+    active=("Spacer3",),
+    passive=("Base", "Sideplate1", "Spacer4", "Axis", "Pendulum"),
+    tool="jaw_gripper_1",
+    tool_kinds=TOOL_KINDS,
+)
+
+
+def run(robot: Robot) -> TaskReport:
+    """Run this task on ``robot`` from its first primitive, following successors."""
+    # region user: before
+    # endregion
+    report = run_task(robot, TASK)
+    # region user: after
+    # endregion
+    return report

@@ -1,0 +1,276 @@
+"""Robot task 8 of cranfield.andor: RT_8, PegInHoleN (2 times).
+
+RT = <PegInHoleN, C = {active: SpacingPiece; passive: Base, Sideplate1, Spacer1, Spacer2, Spacer3, Spacer4, Axis, Pendulum}, LDS = halfline, Tool = jaw_gripper_1>
+SSR: Spacer1.Shaft2 FITS SpacingPiece.Hole1
+SSR: Spacer2.Shaft2 FITS SpacingPiece.Hole2
+SSR: Sideplate1.Face14 AGAINST SpacingPiece.Face1
+Frames are TCP poses in the world frame of the workcell: Frame(x, y, z, qw, qx, qy, qz), metres.
+"""
+# Generated from cranfield.tasks.xmi by highlap-mde 0.1.0 (target python_controller).
+# Do not edit outside user-code regions; regenerate with `highlap generate`.
+
+from highlap_mde.runtime import (
+    TIP,
+    ComplianceFrame,
+    Ef,
+    Ep,
+    Frame,
+    HybridMove,
+    Ig,
+    Ip,
+    Move,
+    OperateTool,
+    Primitive,
+    Robot,
+    Sa,
+    Sf,
+    St,
+    TaskReport,
+    TaskSpec,
+    all_of,
+    any_of,
+    frame,
+    param,
+    run_task,
+)
+
+# region user: imports
+# endregion
+
+NAME = "RT_8"
+TYPE = "PegInHoleN"
+
+FRAMES = {
+    "approach_grasp": Frame(0.0, 0.0, 0.081, 0.0, 0.0, 1.0, 0.0),
+    "grasp": Frame(0.0, 0.0, 0.031, 0.0, 0.0, 1.0, 0.0),
+    "depart_grasp": Frame(0.0, 0.0, 0.081, 0.0, 0.0, 1.0, 0.0),
+    "init": Frame(0.0, 0.0, 0.131, 0.0, 0.0, 1.0, 0.0),
+    "approach_hole": Frame(0.0, 0.0004340393814528552, 0.09646203367469822, 0.0, 0.0, 0.9961961327668584, -0.08713934278129419),
+    "approach_hole_tilt": Frame(0.0, 0.0004340393814528552, 0.09646203367469822, 0.0, 0.0, 0.9961961327668584, -0.08713934278129419),
+    "depart_hole_tilt": Frame(0.0, 0.0004340393814528552, 0.09646203367469822, 0.0, 0.0, 0.9961961327668584, -0.08713934278129419),
+    "hole": Frame(0.0, 0.0, 0.0465, 0.0, 0.0, 1.0, 0.0),
+    "assembly": Frame(0.0, 0.0, 0.031, 0.0, 0.0, 1.0, 0.0),
+    "depart_assembly": Frame(0.0, 0.0, 0.081, 0.0, 0.0, 1.0, 0.0),
+}
+
+PARAMETERS = {
+    "epsilon": 2.0,  # N: contact force threshold: a measured force at least this large is a contact
+    "force_limit": 100.0,  # N: destroy threshold: the destroy sensor fires above this contact force
+    "timeout": 30.0,  # s: time bound of every primitive (the timer fires TimeOut)
+    "pose_tolerance": 0.001,  # m: a pose equals a frame when its position is within this distance
+    "angle_tolerance": 0.01,  # rad: ... and its orientation within this angle
+    "approach_offset": 0.05,  # m: approach frames lie this far from their target along the depart direction
+    "depart_offset": 0.05,  # m: depart frames lie this far from the assembled pose along the depart direction
+    "tilt_angle": 0.1745,  # rad: tilt of the part in the tilted approach to a hole (10 degrees)
+    "search_step": 0.0002999999999999999,  # m: spiral search step: the clearance
+    "searcharea_xy": 0.002999999999999999,  # m: search area: search_clearances times the clearance
+    "search_clearances": 10.0,  # the search area in clearances (a count) (see searcharea_xy)
+    "hole_topz": 0.0,  # m: height of the hole entry in the hole frame (0 by definition; Table II names it)
+    "speed": 0.1,  # m/s: Cartesian speed of the TCP
+    "insertion_force": 10.0,  # N: pushing force of a HybridMove that frees tz (against the depart direction)
+    "screw_torque": 0.5,  # N m: tightening torque: the screwing goal
+    "grasp_depth": 0.01,  # m: how far the jaws reach below the top of the part (at most half its height)
+    "guard_overtravel": 0.005,  # m: guarded moves target a frame this far beyond the expected contact
+    "clearance": 0.0002999999999999999,  # m: hole radius minus shaft radius (the tightest fit of the task)
+    "all_engaged_z": 0.0,  # m: tip height at which every peg of the task has entered its hole
+}
+
+PRIMITIVES = (
+    # 1. Transfer init to approach grasp
+    #    Table II row 1: free motion from the home pose init to above the part; the timer, emergency
+    #    and destroy sensors bound it explicitly.
+    Primitive(
+        "Transfer init to approach grasp",
+        Move("approach_grasp", Frame(0.0, 0.0, 0.081, 0.0, 0.0, 1.0, 0.0)),  # approach_grasp
+        sensors=("Ip", "Ig", "St", "Sa", "Sf"),
+        start=all_of(
+            Ip("gripper") == frame("init"),
+            Ig("gripper") == "off",
+            St("move") == "TimeOk",
+            Sa("emergency") == "Off",
+            Sf("destroy") == "Off",
+        ),
+        goal=any_of(
+            Ip("gripper") == frame("approach_grasp"),
+            St("move") == "TimeOut",
+            Sa("emergency") == "On",
+            Sf("destroy") == "On",
+        ),
+    ),
+    # 2. Transfer approach grasp to grasp
+    #    Table II row 2 (Move(Grasp_monitor)): down to the grasp pose, monitored by the light
+    #    barrier between the jaws.
+    Primitive(
+        "Transfer approach grasp to grasp",
+        Move("grasp", Frame(0.0, 0.0, 0.031, 0.0, 0.0, 1.0, 0.0)),  # grasp
+        sensors=("Ip", "Ep", "Ig"),
+        start=all_of(
+            Ip("gripper") == frame("approach_grasp"),
+            Ig("gripper") == "off",
+        ),
+        goal=Ep("peg") == "interrupt",
+    ),
+    # 3. Close gripper
+    #    Table II row 3: close the jaws, compliant along and about the tool axis (tool frame) so the
+    #    part pulls the gripper into line.
+    Primitive(
+        "Close gripper",
+        OperateTool(True),
+        sensors=("Ep", "Ig"),
+        start=all_of(
+            Ep("peg") == "interrupt",
+            Ig("gripper") == "off",
+        ),
+        goal=Ig("gripper") == "on",
+        cf=ComplianceFrame("", None, ("tz", "rx", "ry")),
+    ),
+    # 4. Transfer grasp to depart grasp
+    #    Table II row 4: lift the part; the goal names approach_grasp as printed, so depart_grasp is
+    #    bound to the pose of approach_grasp. Losing the part is a failure.
+    Primitive(
+        "Transfer grasp to depart grasp",
+        Move("depart_grasp", Frame(0.0, 0.0, 0.081, 0.0, 0.0, 1.0, 0.0)),  # depart_grasp
+        sensors=("Ep", "Ig", "Ip"),
+        start=all_of(
+            Ep("peg") == "interrupt",
+            Ig("gripper") == "on",
+        ),
+        goal=any_of(
+            Ep("peg") == "no_peg",
+            Ip("gripper") == frame("approach_grasp"),
+        ),
+    ),
+    # 5. Transfer depart grasp to approach hole
+    #    As Table II row 5: to the tilted approach above the holes (the hole frame is that of the
+    #    peg that engages first).
+    Primitive(
+        "Transfer depart grasp to approach hole",
+        Move("approach_hole", Frame(0.0, 0.0004340393814528552, 0.09646203367469822, 0.0, 0.0, 0.9961961327668584, -0.08713934278129419)),  # approach_hole
+        sensors=("Ip", "Ep", "Ig"),
+        start=all_of(
+            Ip("gripper") == frame("depart_grasp"),
+            Ep("peg") == "interrupt",
+            Ig("gripper") == "on",
+        ),
+        goal=any_of(
+            Ip("gripper") == frame("approach_hole"),
+            Ep("peg") == "no_peg",
+        ),
+    ),
+    # 6. Transfer approach hole to hole (first contact)
+    #    The tilted part moves down until its leading edge touches (first contact); no spiral
+    #    search: with n pegs the contact force does not tell which peg missed, so a missed first
+    #    contact is a timeout failure.
+    Primitive(
+        "Transfer approach hole to hole (first contact)",
+        Move("assembly", Frame(0.0, 0.0, 0.031, 0.0, 0.0, 1.0, 0.0)),  # assembly
+        sensors=("Ip", "Ep", "Ig", "Ef", "St"),
+        start=all_of(
+            Ip("gripper") == frame("approach_hole_tilt"),
+            Ep("peg") == "interrupt",
+            Ig("gripper") == "on",
+        ),
+        goal=any_of(
+            Ep("peg") == "no_peg",
+            Ef("gripper") >= param("epsilon"),
+            St("move") == "TimeOut",
+        ),
+        cf=ComplianceFrame("", None, ("tz", "rx", "ry")),
+    ),
+    # 7. Align pegs
+    #    Rotate back from the tilt to the untilted hole pose about the tip while pushing along the
+    #    axis (tz force controlled with insertion_force) and complying laterally, until every peg
+    #    has entered its hole (all n engage together).
+    Primitive(
+        "Align pegs",
+        HybridMove("hole", Frame(0.0, 0.0, 0.0465, 0.0, 0.0, 1.0, 0.0), wrench=(0.0, 0.0, 10.0, 0.0, 0.0, 0.0)),  # hole
+        sensors=("Ep", "Ig", "Ef", "Ip", "St"),
+        start=all_of(
+            Ep("peg") == "interrupt",
+            Ig("gripper") == "on",
+            Ef("TCP") >= param("epsilon"),
+        ),
+        goal=any_of(
+            Ep("peg") == "no_peg",
+            Ip("peg_tip.z") < param("all_engaged_z"),
+            St("move") == "TimeOut",
+        ),
+        coc=TIP,
+        coc_frame=Frame(0.0, 0.0, 0.0024999999999999988, 1.0, 0.0, 0.0, 0.0),
+        cf=ComplianceFrame("hole", Frame(0.0, 0.0, 0.0465, 0.0, 0.0, 1.0, 0.0), ("tx", "ty", "tz")),
+    ),
+    # 8. Inserting pegs
+    #    As Table II row 9, for all pegs at once: position controlled along the axis, compliant
+    #    laterally and in tilt about the tip.
+    Primitive(
+        "Inserting pegs",
+        HybridMove("assembly", Frame(0.0, 0.0, 0.031, 0.0, 0.0, 1.0, 0.0)),  # assembly
+        sensors=("Ep", "Ig", "Ef", "Ip", "St"),
+        start=all_of(
+            Ep("peg") == "interrupt",
+            Ig("gripper") == "on",
+            Ip("peg_tip.z") < param("all_engaged_z"),
+        ),
+        goal=any_of(
+            Ep("peg") == "no_peg",
+            Ip("peg_tip") == "in_hole",
+            St("move") == "TimeOut",
+        ),
+        coc=TIP,
+        coc_frame=Frame(0.0, 0.0, 0.0024999999999999988, 1.0, 0.0, 0.0, 0.0),
+        cf=ComplianceFrame("hole", Frame(0.0, 0.0, 0.0465, 0.0, 0.0, 1.0, 0.0), ("tx", "ty", "rx", "ry")),
+    ),
+    # 9. Open gripper
+    #    As Table II row 10.
+    Primitive(
+        "Open gripper",
+        OperateTool(False),
+        sensors=("Ep", "Ig", "Ip"),
+        start=all_of(
+            Ep("peg") == "interrupt",
+            Ig("gripper") == "on",
+            Ip("peg_tip") == "in_hole",
+        ),
+        goal=Ig("gripper") == "off",
+    ),
+    # 10. Transfer to depart assembly
+    #    As Table II row 11.
+    Primitive(
+        "Transfer to depart assembly",
+        Move("depart_assembly", Frame(0.0, 0.0, 0.081, 0.0, 0.0, 1.0, 0.0)),  # depart_assembly
+        sensors=("Ep", "Ig", "Ip"),
+        start=all_of(
+            Ep("peg") == "interrupt",
+            Ig("gripper") == "off",
+            Ip("peg_tip") == "in_hole",
+        ),
+        goal=Ip("TCP") == frame("depart_assembly"),
+    ),
+)
+
+TOOL_KINDS = {
+    "jaw_gripper_1": "jaw_gripper",
+}
+
+TASK = TaskSpec(
+    name=NAME,
+    type=TYPE,
+    primitives=PRIMITIVES,
+    frames=FRAMES,
+    parameters=PARAMETERS,
+    depart_direction=(0.0, 0.0, 1.0),
+    active=("SpacingPiece",),
+    passive=("Base", "Sideplate1", "Spacer1", "Spacer2", "Spacer3", "Spacer4", "Axis", "Pendulum"),
+    tool="jaw_gripper_1",
+    tool_kinds=TOOL_KINDS,
+)
+
+
+def run(robot: Robot) -> TaskReport:
+    """Run this task on ``robot`` from its first primitive, following successors."""
+    # region user: before
+    # endregion
+    report = run_task(robot, TASK)
+    # region user: after
+    # endregion
+    return report

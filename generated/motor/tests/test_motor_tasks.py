@@ -1,0 +1,170 @@
+"""Model-validation tests of the robot program motor.andor: the invariants of the
+task model, and each task's controller run on the kinematic test robot.
+
+Run them after editing the model and regenerating: ``pytest generated/motor``.
+"""
+# Generated from motor.tasks.xmi by highlap-mde 0.1.0 (target validation_tests).
+# Do not edit outside user-code regions; regenerate with `highlap generate`.
+
+import json
+import math
+
+import pytest
+
+from highlap_mde._resources import data_dir
+from highlap_mde.runtime import (
+    COMPLIANCE_AXES,
+    COMPUTED_FRAMES,
+    TIP,
+    FrameRef,
+    HybridMove,
+    KinematicRobot,
+    Move,
+    ParamRef,
+    TaskGeometry,
+)
+
+from .. import (
+    controller,
+    t01_rt_1,
+    t02_rt_2,
+    t03_rt_3,
+)
+
+# region user: imports
+# endregion
+
+TASKS = {
+    "RT_1": t01_rt_1.TASK,
+    "RT_2": t02_rt_2.TASK,
+    "RT_3": t03_rt_3.TASK,
+}
+
+#: the primitives of each task when the hole is found at once, in order
+NOMINAL = {
+    "RT_1": (
+        "Transfer init to approach grasp",
+        "Transfer approach grasp to grasp",
+        "Close gripper",
+        "Transfer grasp to depart grasp",
+        "Transfer depart grasp to approach hole",
+        "Transfer approach hole to hole (approaching)",
+        "Inserting peg",
+        "Open gripper",
+        "Transfer to depart assembly",
+    ),
+    "RT_2": (
+        "Transfer init to approach grasp",
+        "Transfer approach grasp to grasp",
+        "Close gripper",
+        "Transfer grasp to depart grasp",
+        "Transfer depart grasp to approach hole",
+        "Transfer approach hole to hole (approaching)",
+        "Inserting peg",
+        "Open gripper",
+        "Transfer to depart assembly",
+    ),
+    "RT_3": (
+        "Transfer init to approach grasp",
+        "Transfer approach grasp to grasp",
+        "Close gripper",
+        "Transfer grasp to depart grasp",
+        "Transfer depart grasp to approach hole",
+        "Transfer approach hole to hole (approaching)",
+        "Inserting peg",
+        "Open gripper",
+        "Transfer to depart assembly",
+    ),
+}
+
+#: the tasks with a search (a Move to hole_next)
+SEARCHING = ("RT_1", "RT_2", "RT_3", )
+
+WORKCELL = json.loads((data_dir("sim") / "workcell.json").read_text(encoding="utf-8"))
+
+
+def _conditions(p):
+    return [c for c in (p.start, p.goal) if c is not None]
+
+
+@pytest.mark.parametrize("name", list(TASKS))
+def test_conditions_reference_declared_sensors(name):
+    for p in TASKS[name].primitives:
+        for c in _conditions(p):
+            for term in c.comparisons():
+                sensor = term.sensor.sensor_name
+                assert sensor in controller.SENSORS, f"{p.label}: {term.text()} names the undeclared sensor {sensor}"
+                assert controller.SENSORS[sensor] == term.sensor.kind, f"{p.label}: {term.text()}: kind mismatch"
+                assert sensor in p.sensors, f"{p.label}: {term.text()} uses {sensor}, not among the primitive's sensors"
+
+
+@pytest.mark.parametrize("name", list(TASKS))
+def test_conditions_name_bound_frames_and_parameters(name):
+    task = TASKS[name]
+    for p in task.primitives:
+        for c in _conditions(p):
+            for term in c.comparisons():
+                if isinstance(term.value, FrameRef):
+                    assert term.value.name in task.frames or term.value.name in COMPUTED_FRAMES, term.text()
+                if isinstance(term.value, ParamRef):
+                    assert term.value.name in task.parameters, f"{p.label}: {term.text()}: unbound parameter"
+
+
+@pytest.mark.parametrize("name", list(TASKS))
+def test_move_targets_are_reachable_in_the_workcell(name):
+    robot = WORKCELL["robot"]
+    base = robot["base"]
+    box = WORKCELL["workspace"]
+    for p in TASKS[name].primitives:
+        if isinstance(p.action, Move) and p.action.frame is not None:
+            x, y, z = p.action.frame.position
+            reach = math.dist((x, y, z), base)
+            assert robot["min_reach"] <= reach <= robot["reach"], f"{p.label}: {p.action.target} at {reach:.3f} m from the robot base"
+            for axis, value in zip("xyz", (x, y, z), strict=True):
+                low, high = box[axis]
+                assert low <= value <= high, f"{p.label}: {p.action.target} leaves the workspace along {axis}"
+
+
+@pytest.mark.parametrize("name", list(TASKS))
+def test_compliance_is_consistent_with_the_action(name):
+    for p in TASKS[name].primitives:
+        free = p.cf.free
+        assert len(set(free)) == len(free) and set(free) <= set(COMPLIANCE_AXES), p.label
+        if isinstance(p.action, HybridMove):
+            assert free, f"{p.label}: a HybridMove needs force-controlled axes in its compliance frame"
+            assert len(free) < 6, f"{p.label}: a HybridMove needs a position-controlled axis"
+        if p.coc == TIP:
+            assert p.coc_frame.position != (0.0, 0.0, 0.0), f"{p.label}: the centre of compliance at the tip needs the tip frame"
+
+
+@pytest.mark.parametrize("name", list(TASKS))
+def test_every_goal_is_reached_in_order(name):
+    report = controller.run_program(KinematicRobot(), name, (TASKS[name],))
+    result = report.tasks[0]
+    assert result.ok, result.message
+    labels = [o.label for o in result.outcomes if o.label != "home"]
+    assert tuple(labels) == NOMINAL[name]
+    for outcome in result.outcomes:
+        assert outcome.ok and outcome.fired, f"{outcome.label}: {outcome.status} {outcome.message}"
+
+
+@pytest.mark.parametrize("name", SEARCHING)
+def test_search_finds_an_offset_hole(name):
+    task = TASKS[name]
+    geometry = TaskGeometry(task)
+    step = geometry.param("search_step")
+    robot = KinematicRobot(hole_offset=tuple(1.2 * step * c for c in geometry.u))
+    report = controller.run_program(robot, name, (task,))
+    result = report.tasks[0]
+    assert result.ok, result.message
+    assert any(o.target in COMPUTED_FRAMES for o in result.outcomes), "the search did not run"
+
+
+def test_program_runs_in_plan_order():
+    report = controller.run(KinematicRobot())
+    assert report.ok, [t.message for t in report.tasks if not t.ok]
+    assert [t.task for t in report.tasks] == list(TASKS)
+
+
+# region user: tests
+# endregion
