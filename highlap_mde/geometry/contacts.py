@@ -8,10 +8,11 @@ assembled product, metres; normals are unit vectors from c_p toward c_q):
   given radius drawn as inscribed octagons) in F_p's plane; the normal is F_p's outward normal
   (z of its frame), which points from p toward q.
 * ``fits`` (a shaft of one part in a hole of the other): the cylindrical contact
-  as :data:`FIT_NORMALS` line contacts spaced evenly around the axis, each a segment
+  as :data:`FIT_NORMALS` line contacts spaced evenly around the axis (four,
+  at right angles: their non-negative combinations cover every lateral direction), each a segment
   on the shaft's surface over the axial overlap of shaft and hole, with the radial
   normal (outward from the shaft into the hole's wall, negated when p holds the
-  hole). Eight normals constrain every lateral direction, so the depart space of a
+  hole). These normals constrain every lateral direction, so the depart space of a
   shaft in a through hole is the axis line.
 * ``aligned`` and ``coplanar`` relate features without touching: no contact.
 
@@ -51,7 +52,7 @@ __all__ = [
 ]
 
 #: line contacts around the axis of a fit
-FIT_NORMALS = 8
+FIT_NORMALS = 4
 #: sides of the polygon that stands for a disc-shaped face
 DISC_SIDES = 8
 #: how far (m) a derived contact vertex may be from either part's surface

@@ -33,7 +33,7 @@ from highlap_mde.planning.search import TreePlan, best_plan, count_plans, k_best
 from highlap_mde.planning.stability import (
     DIRECTIONS,
     Body,
-    ContactPoint,
+    ContactArrays,
     StabilityResult,
     classify,
     equilibrium,
@@ -139,6 +139,7 @@ class _Context:
         self._eq: dict[tuple[int, tuple[float, ...]], bool] = {}
         self._lds: dict[tuple[int, int], DepartSpace] = {}
         self._lds_by_normals: dict[bytes, DepartSpace] = {}
+        self._pair_points: dict[tuple[int, int], tuple[np.ndarray, ...]] = {}
         self._bodies: list[Body] | None = None
         self.checker: Any = None
         self.timings: dict[str, float] = {"contacts": 0.0, "geometry": 0.0, "lds": 0.0, "sweeps": 0.0,
@@ -222,25 +223,51 @@ class _Context:
         return out
 
     # ------------------------------------------------------------------ stability
-    def _system(self, mask: int) -> tuple[list[Body], list[ContactPoint], int]:
+    def _pair_arrays(self, i: int, j: int) -> tuple[np.ndarray, ...]:
+        """The contact points of one component pair (i < j) as arrays, built once:
+        p-is-i flags, points, normals (p toward q), friction, attached."""
+        key = (i, j)
+        arr = self._pair_points.get(key)
+        if arr is None:
+            pis, pts, nrm, mus, att = [], [], [], [], []
+            for c in self.pair_contacts[key]:
+                p = self.index[id(c.p)]
+                mu = 0.0 if c.frictionless else min(float(c.p.friction), float(c.q.friction))
+                for v in _decimate(c.region):
+                    pis.append(p == i)
+                    pts.append(v)
+                    nrm.append(c.normal)
+                    mus.append(mu)
+                    att.append(c.attachment != "no_attach")
+            arr = self._pair_points[key] = (np.array(pis, bool), np.array(pts, float).reshape(-1, 3),
+                                            np.array(nrm, float).reshape(-1, 3), np.array(mus, float),
+                                            np.array(att, bool))
+        return arr
+
+    def _system(self, mask: int) -> tuple[list[Body], ContactArrays, int]:
         assert self._bodies is not None
         idx = list(bits(mask))
         local = {i: k for k, i in enumerate(idx)}
         bodies = [self._bodies[i] for i in idx]
-        points = []
+        P, Q, X, N, M, T = [], [], [], [], [], []
         for i in idx:
             for j in bits(self.graph.adjacency[i] & mask):
                 if j < i:
                     continue
-                for c in self.pair_contacts[(i, j)]:
-                    p, q = self.index[id(c.p)], self.index[id(c.q)]
-                    mu = 0.0 if c.frictionless else min(float(c.p.friction), float(c.q.friction))
-                    attached = c.attachment != "no_attach"
-                    for v in _decimate(c.region):
-                        points.append(ContactPoint(local[p], local[q], tuple(v), tuple(c.normal), mu, attached))
+                pis, pts, nrm, mus, att = self._pair_arrays(i, j)
+                P.append(np.where(pis, local[i], local[j]))
+                Q.append(np.where(pis, local[j], local[i]))
+                X.append(pts)
+                N.append(nrm)
+                M.append(mus)
+                T.append(att)
+        arrays = ContactArrays(np.concatenate(P).astype(int) if P else np.zeros(0, int),
+                               np.concatenate(Q).astype(int) if Q else np.zeros(0, int),
+                               np.vstack(X) if X else np.zeros((0, 3)), np.vstack(N) if N else np.zeros((0, 3)),
+                               np.concatenate(M) if M else np.zeros(0), np.concatenate(T) if T else np.zeros(0, bool))
         fixed = [local[i] for i in idx if self.fixed >> i & 1]
         held = fixed[0] if fixed else max(range(len(bodies)), key=lambda k: (bodies[k].mass, -k))
-        return bodies, points, held
+        return bodies, arrays, held
 
     def stability(self, mask: int) -> StabilityResult:
         res = self._stability.get(mask)

@@ -44,7 +44,7 @@ try:  # HiGHS itself, as bundled with scipy: one model per subassembly, warm-sta
 except Exception:  # pragma: no cover - a scipy without the binding falls back to linprog
     _highs = None
 
-__all__ = ["Body", "ContactPoint", "Equilibrium", "StabilityResult", "DIRECTIONS", "equilibrium", "classify"]
+__all__ = ["Body", "ContactPoint", "ContactArrays", "Equilibrium", "StabilityResult", "DIRECTIONS", "equilibrium", "classify"]
 
 
 def _directions() -> np.ndarray:
@@ -80,6 +80,26 @@ class ContactPoint:
     normal: tuple[float, float, float]
     mu: float = 0.0
     attached: bool = False
+
+
+@dataclass
+class ContactArrays:
+    """Contact points as arrays (the planner's fast path): body indices p, q; points and
+    normals (k, 3); friction coefficients; attached flags."""
+
+    p: np.ndarray
+    q: np.ndarray
+    points: np.ndarray
+    normals: np.ndarray
+    mu: np.ndarray
+    attached: np.ndarray
+
+    @staticmethod
+    def of(contacts: Sequence[ContactPoint]) -> ContactArrays:
+        return ContactArrays(np.array([c.p for c in contacts], int), np.array([c.q for c in contacts], int),
+                             np.array([c.point for c in contacts], float).reshape(-1, 3),
+                             np.array([c.normal for c in contacts], float).reshape(-1, 3),
+                             np.array([c.mu for c in contacts], float), np.array([c.attached for c in contacts], bool))
 
 
 @dataclass
@@ -140,12 +160,16 @@ class _DirectLP:
         for i in range(rows):
             v = float(rhs[i])
             self.highs.changeRowBounds(i, v, v)
+        COUNTERS["solves"] += 1
         self.highs.run()
         if self.highs.getModelStatus() != _highs.HighsModelStatus.kOptimal:
             return False, np.zeros(0), np.zeros(0), math.inf
         sol = self.highs.getSolution()
         return True, np.asarray(sol.col_value), np.asarray(sol.row_dual), float(self.highs.getInfo().objective_function_value)
 
+
+#: how many programmes were built and solved in this process (for the benchmarks)
+COUNTERS = {"subassemblies": 0, "solves": 0}
 
 #: use the kept HiGHS models (True) or one ``linprog`` call per programme (False)
 DIRECT = _highs is not None
@@ -161,69 +185,56 @@ def _tangents(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 class _Programme:
     """The constraint matrix of one subassembly, built once for all gravity directions."""
 
-    def __init__(self, bodies: Sequence[Body], contacts: Sequence[ContactPoint], held: int) -> None:
+    def __init__(self, bodies: Sequence[Body], contacts: Sequence[ContactPoint] | ContactArrays, held: int) -> None:
+        c = contacts if isinstance(contacts, ContactArrays) else ContactArrays.of(contacts)
         self.bodies = bodies
         self.held = held
         free = [i for i in range(len(bodies)) if i != held]
         self.free = free
         row = np.full(len(bodies), -1)
         row[free] = np.arange(len(free))
-        dirs: list[np.ndarray] = []
-        owner: list[int] = []
-        kinds: list[int] = []
-        normals = np.array([c.normal for c in contacts], float).reshape(-1, 3)
-        normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-300)
+        k = len(c.p)
+        normals = c.normals / np.maximum(np.linalg.norm(c.normals, axis=1, keepdims=True), 1e-300)
         helper = np.where(np.abs(normals[:, :1]) < 0.9, np.array([[1.0, 0, 0]]), np.array([[0, 1.0, 0]]))
         t1 = np.cross(normals, helper)
         t1 /= np.maximum(np.linalg.norm(t1, axis=1, keepdims=True), 1e-300)
         t2 = np.cross(normals, t1)
-        eye = np.eye(3)
-        for ci, c in enumerate(contacts):
-            n = normals[ci]
-            if c.mu > 0:
-                dirs += [n + c.mu * t1[ci], n - c.mu * t1[ci], n + c.mu * t2[ci], n - c.mu * t2[ci]]
-                owner += [ci] * 4
-                kinds += [0] * 4
-            else:
-                dirs.append(n)
-                owner.append(ci)
-                kinds.append(0)
-            if c.attached:
-                dirs += [eye[0], eye[1], eye[2]]
-                owner += [ci] * 3
-                kinds += [1] * 3
-        D = np.array(dirs, float).reshape(-1, 3)
-        own = np.array(owner, int)
+        fr = np.nonzero(c.mu > 0)[0]
+        nf = np.nonzero(c.mu <= 0)[0]
+        at = np.nonzero(c.attached)[0]
+        mu = c.mu[fr, None]
+        parts_d = [normals[fr] + mu * t1[fr], normals[fr] - mu * t1[fr], normals[fr] + mu * t2[fr],
+                   normals[fr] - mu * t2[fr], normals[nf]]
+        parts_o = [fr, fr, fr, fr, nf]
+        D = np.vstack(parts_d + [np.tile(np.eye(3), (len(at), 1))]).reshape(-1, 3)
+        own = np.concatenate(parts_o + [np.repeat(at, 3)]).astype(int)
+        kinds = np.concatenate([np.zeros(4 * len(fr) + len(nf), int), np.ones(3 * len(at), int)])
         self.directions = D
-        self.pushing = np.array(kinds, int) == 0
+        self.pushing = kinds == 0
         self.contact_of = own
-        self.ncontacts = len(contacts)
+        self.ncontacts = k
         nvar = len(D)
         A = np.zeros((6 * len(free), nvar))
         if nvar:
-            X = np.array([contacts[i].point for i in own], float)
-            P = np.array([contacts[i].p for i in own], int)
-            Q = np.array([contacts[i].q for i in own], int)
+            X = c.points[own]
             coms = np.array([b.com for b in bodies], float)
             cols = np.arange(nvar)
-            for body_idx, sign in ((Q, 1.0), (P, -1.0)):
+            for body_idx, sign in ((c.q[own], 1.0), (c.p[own], -1.0)):
                 r = row[body_idx]
                 sel = r >= 0
                 if not sel.any():
                     continue
                 torque = np.cross(X[sel] - coms[body_idx[sel]], D[sel])
-                for k in range(3):
-                    np.add.at(A, (6 * r[sel] + k, cols[sel]), sign * D[sel, k])
-                    np.add.at(A, (6 * r[sel] + 3 + k, cols[sel]), sign * torque[:, k])
+                for j in range(3):
+                    np.add.at(A, (6 * r[sel] + j, cols[sel]), sign * D[sel, j])
+                    np.add.at(A, (6 * r[sel] + 3 + j, cols[sel]), sign * torque[:, j])
         self.A = A
         self.masses = np.array([bodies[b].mass for b in free])
         # per contact point: the sum of its pushing lambdas <= t
         push_idx = np.nonzero(self.pushing)[0]
-        pts = np.unique(own[push_idx]) if len(push_idx) else np.zeros(0, int)
+        pts, inv = np.unique(own[push_idx], return_inverse=True)
         U = np.zeros((len(pts), nvar + 1))
-        where = {int(ci): k for k, ci in enumerate(pts)}
-        for j in push_idx:
-            U[where[int(own[j])], j] = 1.0
+        U[inv, push_idx] = 1.0
         U[:, -1] = -1.0
         self.U = U
         self._minmax: _DirectLP | None = None
@@ -355,7 +366,7 @@ def default_held(bodies: Sequence[Body], fixed: Sequence[int] = ()) -> int:
     return max(range(len(bodies)), key=lambda i: (bodies[i].mass, -i))
 
 
-def equilibrium(bodies: Sequence[Body], contacts: Sequence[ContactPoint], gravity: Sequence[float],
+def equilibrium(bodies: Sequence[Body], contacts: Sequence[ContactPoint] | ContactArrays, gravity: Sequence[float],
                 held: int | None = None) -> Equilibrium:
     """Whether the bodies are stable under ``gravity`` (m/s^2, world) with ``held`` fixed."""
     held = default_held(bodies) if held is None else held
@@ -363,7 +374,7 @@ def equilibrium(bodies: Sequence[Body], contacts: Sequence[ContactPoint], gravit
     return eq
 
 
-def classify(bodies: Sequence[Body], contacts: Sequence[ContactPoint], g: float = 9.81,
+def classify(bodies: Sequence[Body], contacts: Sequence[ContactPoint] | ContactArrays, g: float = 9.81,
              held: int | None = None, workcell_down: Sequence[float] = (0.0, 0.0, -1.0),
              exhaustive: bool = False) -> StabilityResult:
     """TOTAL / PARTIAL / NONE over :data:`DIRECTIONS` (gravity magnitude ``g``).
@@ -374,10 +385,13 @@ def classify(bodies: Sequence[Body], contacts: Sequence[ContactPoint], g: float 
                                preferred=_closest(DIRECTIONS, workcell_down), held=0)
     held = default_held(bodies) if held is None else held
     prog = _Programme(bodies, contacts, held)
+    COUNTERS["subassemblies"] += 1
     solved: dict[int, np.ndarray] = {}
     stable: list[tuple[np.ndarray, float]] = []
     certificates: list[np.ndarray] = []
     faces = {tuple(int(x) for x in np.round(d)): i for i, d in enumerate(DIRECTIONS[:6])}
+    # faces first: the combinations need them (the order was measured: this one needs
+    # the fewest programmes on the shipped examples)
     for i, d in enumerate(DIRECTIONS):
         if not exhaustive and any(float(c @ d) * g > 1e-7 * max(1.0, float(np.linalg.norm(c)) * g) for c in certificates):
             continue  # proven unstable by an earlier programme's dual
@@ -409,6 +423,7 @@ def classify(bodies: Sequence[Body], contacts: Sequence[ContactPoint], g: float 
         assert lam is not None
         solved[i] = lam
         stable.append((d.copy(), float(np.max(prog.normal_forces(lam), initial=0.0))))
+    stable.sort(key=lambda item: _index(item[0]))
     kind = "TOTAL" if len(stable) == len(DIRECTIONS) else ("NONE" if not stable else "PARTIAL")
     preferred = None
     if stable:
@@ -416,6 +431,10 @@ def classify(bodies: Sequence[Body], contacts: Sequence[ContactPoint], g: float 
         best = min(range(len(stable)), key=lambda k: (round(stable[k][1], 9), -float(stable[k][0] @ down)))
         preferred = best
     return StabilityResult(kind, stable, preferred, held)
+
+
+def _index(d: np.ndarray) -> int:
+    return int(np.argmax(DIRECTIONS @ d))
 
 
 def _closest(dirs: np.ndarray, target: Sequence[float]) -> int:
