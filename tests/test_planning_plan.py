@@ -330,3 +330,11 @@ def test_cli_write_contacts(tmp_path, capsys):
     contacts = [pc for r in a.relations for pc in r.contacts]
     assert contacts and all(pc.derived for pc in contacts)
     assert 'href="motor.assembly.xmi#' in (tmp_path / "motor.andor.xmi").read_text()
+
+
+def test_cranfield_equal_cost_steps_follow_the_model_order_as_in_the_paper(cranfield):
+    _, graph, _ = cranfield
+    order = [h.active.components[0].name for h in graph.plans[0].hyperarcs]
+    # RT_1 .. RT_9 of section V-B
+    assert order == ["Sideplate1", "Spacer1", "Spacer2", "Spacer3", "Spacer4", "Axis", "SpacingPiece", "Pendulum",
+                     "Sideplate2"]

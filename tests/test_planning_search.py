@@ -67,3 +67,13 @@ def test_unassemblable_root_has_no_plan():
     arcs = [Arc(0b111, 0b001, 0b110)]  # the node 0b110 has no arc
     assert best_plan({}, arcs, 0b111) is None
     assert count_plans(arcs, 0b111) == 0
+
+
+def test_ties_are_broken_by_the_key():
+    a1 = Arc(0b111, 0b001, 0b110, 1.0)
+    a2 = Arc(0b111, 0b100, 0b011, 1.0)
+    inner1 = Arc(0b110, 0b010, 0b100, 0.0)
+    inner2 = Arc(0b011, 0b010, 0b001, 0.0)
+    arcs = [a1, a2, inner1, inner2]
+    assert best_plan({}, arcs, 0b111).arcs[-1] is a1
+    assert best_plan({}, arcs, 0b111, tie_key=lambda a: a.active).arcs[-1] is a2

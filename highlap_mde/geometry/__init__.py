@@ -29,3 +29,24 @@ __all__ = [
     "to_manifold",
     "to_trimesh",
 ]
+
+from highlap_mde.geometry.collision import SweepChecker, shrink_convex  # noqa: E402
+from highlap_mde.geometry.contacts import (  # noqa: E402
+    Contact,
+    assembly_contacts,
+    check_contacts,
+    derive_contacts,
+    relation_contacts,
+    write_contacts,
+)
+
+__all__ += [
+    "SweepChecker",
+    "shrink_convex",
+    "Contact",
+    "assembly_contacts",
+    "check_contacts",
+    "derive_contacts",
+    "relation_contacts",
+    "write_contacts",
+]

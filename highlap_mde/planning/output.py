@@ -269,7 +269,7 @@ def render_dot(graph: Any) -> str:
     """The AND/OR graph as Graphviz DOT (the best plan highlighted)."""
     best = graph.plans[0] if graph.plans else None
     in_plan = {id(h) for h in best.hyperarcs} if best is not None else set()
-    plan_nodes = set()
+    plan_nodes: set[int] = set()
     if best is not None:
         for h in best.hyperarcs:
             plan_nodes.update((id(h.parent), id(h.active), id(h.passive)))

@@ -185,7 +185,7 @@ class _Context:
         for c in self.components:
             mesh = component_mesh(c)
             com = mesh.center_mass if mesh.is_volume else mesh.bounds.mean(axis=0)
-            bodies.append(Body(c.name, float(c.mass), tuple(float(x) for x in com)))
+            bodies.append(Body(c.name, float(c.mass), (float(com[0]), float(com[1]), float(com[2]))))
         self._bodies = bodies
         self.timings["geometry"] += time.perf_counter() - t0
 
@@ -274,7 +274,7 @@ class _Context:
         if res is None:
             t0 = time.perf_counter()
             bodies, points, held = self._system(mask)
-            res = self._stability[mask] = classify(bodies, points, self.g, held, self.down)
+            res = self._stability[mask] = classify(bodies, points, self.g, held, tuple(self.down))
             self.timings["stability"] += time.perf_counter() - t0
         return res
 
@@ -296,7 +296,7 @@ class _Context:
                 else:
                     t0 = time.perf_counter()
                     bodies, points, held = self._system(mask)
-                    ok = equilibrium(bodies, points, self.g * down, held).stable
+                    ok = equilibrium(bodies, points, tuple(self.g * down), held).stable
                     self.timings["stability"] += time.perf_counter() - t0
             self._eq[key] = ok
         return ok
@@ -339,8 +339,8 @@ class _Context:
         ds = self.lds(passive, active)
         rel = self.relations_between(active, passive)
         if self.options.connectivity_only:
-            depart = ds.central if np.linalg.norm(ds.central) > 0 else np.zeros(3)
-            return ArcResult(parent, active, passive, ds.kind, depart, {k: 0.0 for k in cost_model.CRITERIA}, 0.0,
+            central = ds.central if np.linalg.norm(ds.central) > 0 else np.zeros(3)
+            return ArcResult(parent, active, passive, ds.kind, central, {k: 0.0 for k in cost_model.CRITERIA}, 0.0,
                              rel)
         if ds.kind == "point":
             return None
@@ -354,7 +354,7 @@ class _Context:
                                          or self.stability(passive).kind == "NONE"):
             return None
         candidates = self._candidates(ds, passive)
-        depart = None
+        depart: np.ndarray | None = None
         for d in candidates:
             if self.checker.sweep_free(moving, other, d):
                 depart = d
@@ -445,6 +445,12 @@ def _decimate(region: np.ndarray) -> np.ndarray:
     return region[idx]
 
 
+def _model_order(arc: ArcResult) -> int:
+    """Tie-break between plans of equal cost: disassemble the component listed last in
+    the model first, so equal-cost operations run in the order of the model."""
+    return arc.active.bit_length()
+
+
 def run_planner(assembly: Any, options: PlanOptions | None = None) -> PlanResult:
     """Plan ``assembly`` (a loaded ``assembly.Assembly``); see the module docstring."""
     options = options or PlanOptions()
@@ -468,11 +474,14 @@ def run_planner(assembly: Any, options: PlanOptions | None = None) -> PlanResult
     t0 = time.perf_counter()
     arcs: list[ArcResult] = [c.payload for cs in enum.cuts.values() for c in cs]
     node_cost = {m: n.cost for m, n in nodes.items()}
-    if options.k_best > 1:
-        plans = k_best_plans(node_cost, arcs, enum.root, options.k_best)
-    else:
-        one = best_plan(node_cost, arcs, enum.root)
-        plans = [one] if one is not None else []
+    one = best_plan(node_cost, arcs, enum.root, tie_key=_model_order)
+    plans = [one] if one is not None else []
+    if options.k_best > 1 and one is not None:
+        # the k best; rank 1 is the tie-broken best (an equal-cost tree), once
+        chosen = {id(a) for a in one.arcs}
+        others = [p for p in k_best_plans(node_cost, arcs, enum.root, options.k_best)
+                  if {id(a) for a in p.arcs} != chosen]
+        plans += others[: options.k_best - 1]
     count = count_plans(arcs, enum.root)
     ctx.timings["search"] = time.perf_counter() - t0
     ctx.timings["total"] = time.perf_counter() - t_start

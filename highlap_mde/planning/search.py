@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import heapq
 import math
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol
 
@@ -81,10 +81,13 @@ def execution_order(choice: Mapping[int, Any], root: int) -> list[Any]:
     return out
 
 
-def best_plan(node_cost: Mapping[int, float], arcs: Sequence[ArcLike], root: int) -> TreePlan | None:
+def best_plan(node_cost: Mapping[int, float], arcs: Sequence[ArcLike], root: int,
+              tie_key: Callable[[Any], Any] | None = None) -> TreePlan | None:
     """The minimal-cost AND tree from ``root``, or ``None`` if the root cannot be assembled.
 
     ``node_cost`` holds every node (single parts included; missing nodes cost 0).
+    Among arcs of one node whose subtrees cost the same (within 1e-12), the one with
+    the largest ``tie_key`` is kept (default: the first found).
     """
     by_parent = _by_parent(arcs)
     nodes = dict(node_cost)
@@ -102,6 +105,9 @@ def best_plan(node_cost: Mapping[int, float], arcs: Sequence[ArcLike], root: int
             v = arc.cost + best.get(arc.active, math.inf) + best.get(arc.passive, math.inf)
             if v < value - 1e-12:
                 value, choice[m] = v, arc
+            elif tie_key is not None and math.isfinite(v) and abs(v - value) <= 1e-12 \
+                    and tie_key(arc) > tie_key(choice[m]):
+                choice[m] = arc
         best[m] = nodes[m] + value
     if not math.isfinite(best.get(root, math.inf)):
         return None
