@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from conftest import REPO, EmfResult, EmfTool, element_path, model_difference, skip_or_fail
+from emf.support import REPO, EmfResult, EmfTool, element_path, model_difference, skip_or_fail
 from lxml import etree
 from pyecore.ecore import EClass, EEnum, EObject
 from pyecore.resources import URI

@@ -21,7 +21,7 @@ from pathlib import Path
 from xml.etree import ElementTree
 
 import pytest
-from conftest import REPO, skip_or_fail
+from emf.support import REPO, skip_or_fail
 
 DATA = ("metamodel", "generators", "sim", "examples")
 EXAMPLE = Path("examples/cranfield/cranfield.assembly.xmi")
