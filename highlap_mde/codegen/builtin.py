@@ -20,10 +20,12 @@ from typing import Any
 from highlap_mde.codegen.context import TaskContext, package_name, program_context
 from highlap_mde.codegen.engine import Artefact, Generator, Task, register
 
-__all__ = ["PythonController", "ValidationTests", "ClassDiagram", "DEFAULT_TARGETS"]
+__all__ = ["PythonController", "ValidationTests", "ClassDiagram", "DEFAULT_TARGETS", "PLAN_TARGETS"]
 
 #: the targets ``highlap generate`` runs when none is named
 DEFAULT_TARGETS: tuple[str, ...] = ("python_controller", "validation_tests")
+#: the targets that show the plan (left out by default when a program has none)
+PLAN_TARGETS = ("andor_dot", "highlap_text")
 
 
 class _ProgramGenerator(Generator):

@@ -27,7 +27,7 @@ def generate(program: Any, output: str | os.PathLike[str], names: list[str] | tu
     Each target writes into ``output/<folder>`` (the program's name; ``metamodel``
     for the class diagram). ``source`` is the model file named in the headers.
     """
-    from highlap_mde.codegen.builtin import DEFAULT_TARGETS
+    from highlap_mde.codegen.builtin import DEFAULT_TARGETS, PLAN_TARGETS
 
     if isinstance(program, str | os.PathLike):
         source = source or Path(program).name
@@ -38,6 +38,9 @@ def generate(program: Any, output: str | os.PathLike[str], names: list[str] | tu
         resource = program.eResource
         source = Path(resource.uri.plain).name if resource is not None else f"{program.name}.tasks.xmi"
     chosen = list(names) if names else list(DEFAULT_TARGETS)
+    if not names and program.plan is None:
+        # the plan's targets have nothing to show for a program without a plan
+        chosen = [n for n in chosen if n not in PLAN_TARGETS]
     unknown = [n for n in chosen if n not in targets()]
     if unknown:
         raise CodegenError(f"unknown target(s) {', '.join(unknown)}; the targets are: {', '.join(targets())}")
