@@ -326,7 +326,7 @@ def check_contacts(contacts: Iterable[Contact], tolerance: float = PROXIMITY_TOL
         allowance = tolerance + c.clearance
         points = np.vstack([c.region, c.region.mean(axis=0, keepdims=True)])
         for who, allowed in ((c.p, allowance), (c.q, allowance)):
-            dist = float(np.abs(query(who).signed_distance(points)).min())
+            dist = float(np.min(query(who).on_surface(points)[1]))
             if dist > allowed:
                 msg = (f"{ssr_text(c.ssr)}: the derived contact lies {dist * 1000:.3f} mm from the "
                        f"surface of {who.name} (allowed {allowed * 1000:.3f} mm); the parts do not touch "

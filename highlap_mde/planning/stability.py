@@ -156,14 +156,21 @@ class _DirectLP:
         self.highs.passModel(lp)
 
     def solve(self, rows: int, rhs: np.ndarray) -> tuple[bool, np.ndarray, np.ndarray, float]:
-        """Set rows 0..rows-1 to equal ``rhs``; (optimal, x, row duals, objective)."""
+        """Set rows 0..rows-1 to equal ``rhs``; (optimal, x, row duals, objective); when
+        infeasible, the row duals are HiGHS's dual (Farkas) ray, if it has one."""
         for i in range(rows):
             v = float(rhs[i])
             self.highs.changeRowBounds(i, v, v)
         COUNTERS["solves"] += 1
         self.highs.run()
-        if self.highs.getModelStatus() != _highs.HighsModelStatus.kOptimal:
-            return False, np.zeros(0), np.zeros(0), math.inf
+        status = self.highs.getModelStatus()
+        if status != _highs.HighsModelStatus.kOptimal:
+            ray = np.zeros(0)
+            if status == _highs.HighsModelStatus.kInfeasible:
+                _, has_ray, values = self.highs.getDualRay()
+                if has_ray:
+                    ray = np.asarray(values, float)
+            return False, np.zeros(0), ray, math.inf
         sol = self.highs.getSolution()
         return True, np.asarray(sol.col_value), np.asarray(sol.row_dual), float(self.highs.getInfo().objective_function_value)
 
@@ -238,6 +245,7 @@ class _Programme:
         U[:, -1] = -1.0
         self.U = U
         self._minmax: _DirectLP | None = None
+        self.last_ray: np.ndarray | None = None
         self._elastic: _DirectLP | None = None
 
     def rhs(self, g: np.ndarray) -> np.ndarray:
@@ -272,8 +280,9 @@ class _Programme:
                 hi = np.concatenate([b, np.zeros(len(self.U))])
                 col_lo = np.concatenate([np.where(self.pushing, 0.0, -np.inf), [0.0]])
                 self._minmax = _DirectLP(c, A, lo, hi, col_lo, np.full(nvar + 1, np.inf))
-            ok, x, _, _ = self._minmax.solve(m, b)
+            ok, x, ray, _ = self._minmax.solve(m, b)
             if not ok:
+                self.last_ray = ray[:m] if len(ray) >= m else None
                 return Equilibrium(False), None
             lam = x[:nvar]
         else:
@@ -291,16 +300,25 @@ class _Programme:
             return Equilibrium(False), None
         return Equilibrium(True, float(np.max(self.normal_forces(lam), initial=0.0)), self.forces(lam)), lam
 
-    def decide(self, g: np.ndarray) -> tuple[bool, np.ndarray | None]:
-        """(stable, certificate): the elastic programme's verdict and, when unstable, the
-        Farkas certificate of :meth:`certificate` (None if it is not safely dual feasible)."""
-        if not self.free:
-            return True, None
-        if len(self.directions) == 0:
-            return bool(np.allclose(g, 0)), None
-        cert, fun = self._elastic_solve(g)
-        scale = max(1.0, float(np.abs(self.rhs(g)).max()))
-        return (fun <= 1e-9 * scale), cert
+    def ray_certificate(self, g: np.ndarray) -> np.ndarray | None:
+        """The certificate of :meth:`certificate` from the dual ray of the last infeasible
+        min-max solve (no extra programme), or None when that ray does not verify."""
+        y0 = self.last_ray
+        if y0 is None or not len(y0):
+            return None
+        b = self.rhs(g)
+        for y in (y0, -y0):
+            scale = max(1.0, float(np.abs(y).max()))
+            if float(b @ y) <= 1e-9 * scale * max(1.0, float(np.abs(b).max())):
+                continue
+            if np.any(self.A[:, self.pushing].T @ y > 1e-9 * scale) or \
+                    np.any(np.abs(self.A[:, ~self.pushing].T @ y) > 1e-9 * scale):
+                continue
+            c = np.zeros(3)
+            for k, mass in enumerate(self.masses):
+                c -= mass * y[6 * k:6 * k + 3]
+            return c
+        return None
 
     def certificate(self, g: np.ndarray) -> np.ndarray | None:
         """A vector c with ``c . g' > 0`` for every gravity vector g' proven unstable (see
@@ -410,15 +428,15 @@ def classify(bodies: Sequence[Body], contacts: Sequence[ContactPoint] | ContactA
                 if not eq.stable:
                     continue
             else:
-                # decide with the elastic programme first: when unstable its dual is the
-                # certificate; when stable, solve for the smallest largest force
-                verdict, cert = prog.decide(g * d)
-                if not verdict:
-                    if cert is not None:
-                        certificates.append(cert)
-                    continue
+                # the min-max programme; when infeasible, its dual ray (or else the dual
+                # of the elastic programme) certifies a whole half-space of directions
                 eq, lam = prog.solve(g * d)
                 if not eq.stable:
+                    cert = prog.ray_certificate(g * d)
+                    if cert is None:
+                        cert = prog.certificate(g * d)
+                    if cert is not None:
+                        certificates.append(cert)
                     continue
         assert lam is not None
         solved[i] = lam
