@@ -1,8 +1,8 @@
 """Robot task 5 of cranfield.andor: RT_5, PegInHole.
 
-RT = <PegInHole, C = {active: Spacer3; passive: Base, Sideplate1, Spacer4, Axis, Pendulum}, LDS = halfline, Tool = jaw_gripper_1>
-SSR: Spacer3.Shaft1 FITS Sideplate1.Hole3
-SSR: Spacer3.Face1 AGAINST Sideplate1.Face14
+RT = <PegInHole, C = {active: Spacer4; passive: Base, Sideplate1, Spacer1, Spacer2, Spacer3}, LDS = halfline, Tool = jaw_gripper_1>
+SSR: Spacer4.Shaft1 FITS Sideplate1.Hole4
+SSR: Spacer4.Face1 AGAINST Sideplate1.Face14
 Frames are TCP poses in the world frame of the workcell: Frame(x, y, z, qw, qx, qy, qz), metres.
 """
 # Generated from cranfield.tasks.xmi by highlap-mde 0.1.0 (target python_controller).
@@ -40,16 +40,16 @@ NAME = "RT_5"
 TYPE = "PegInHole"
 
 FRAMES = {
-    "approach_grasp": Frame(-0.07, -0.05, 0.08399999999999999, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
-    "grasp": Frame(-0.07, -0.05, 0.033999999999999996, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
-    "depart_grasp": Frame(-0.07, -0.05, 0.08399999999999999, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
-    "init": Frame(-0.07, -0.05, 0.134, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
-    "approach_hole": Frame(-0.0670485322061206, -0.05, 0.09174182898794789, 0.06161682018879215, -0.7044170408712598, -0.7044170408712598, 0.06161682018879215),
-    "approach_hole_tilt": Frame(-0.0670485322061206, -0.05, 0.09174182898794789, 0.06161682018879215, -0.7044170408712598, -0.7044170408712598, 0.06161682018879215),
-    "depart_hole_tilt": Frame(-0.0670485322061206, -0.05, 0.09174182898794789, 0.06161682018879215, -0.7044170408712598, -0.7044170408712598, 0.06161682018879215),
-    "hole": Frame(-0.07, -0.05, 0.041999999999999996, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
-    "assembly": Frame(-0.07, -0.05, 0.033999999999999996, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
-    "depart_assembly": Frame(-0.07, -0.05, 0.08399999999999999, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
+    "approach_grasp": Frame(0.07, -0.05, 0.08399999999999999, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
+    "grasp": Frame(0.07, -0.05, 0.033999999999999996, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
+    "depart_grasp": Frame(0.07, -0.05, 0.08399999999999999, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
+    "init": Frame(0.07, -0.05, 0.134, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
+    "approach_hole": Frame(0.07295146779387941, -0.05, 0.09174182898794789, 0.06161682018879215, -0.7044170408712598, -0.7044170408712598, 0.06161682018879215),
+    "approach_hole_tilt": Frame(0.07295146779387941, -0.05, 0.09174182898794789, 0.06161682018879215, -0.7044170408712598, -0.7044170408712598, 0.06161682018879215),
+    "depart_hole_tilt": Frame(0.07295146779387941, -0.05, 0.09174182898794789, 0.06161682018879215, -0.7044170408712598, -0.7044170408712598, 0.06161682018879215),
+    "hole": Frame(0.07, -0.05, 0.041999999999999996, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
+    "assembly": Frame(0.07, -0.05, 0.033999999999999996, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
+    "depart_assembly": Frame(0.07, -0.05, 0.08399999999999999, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
 }
 
 PARAMETERS = {
@@ -80,7 +80,7 @@ PRIMITIVES = (
     #    and destroy sensors bound it explicitly.
     Primitive(
         "Transfer init to approach grasp",
-        Move("approach_grasp", Frame(-0.07, -0.05, 0.08399999999999999, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0)),  # approach_grasp
+        Move("approach_grasp", Frame(0.07, -0.05, 0.08399999999999999, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0)),  # approach_grasp
         sensors=("Ip", "Ig", "St", "Sa", "Sf"),
         start=all_of(
             Ip("gripper") == frame("init"),
@@ -101,7 +101,7 @@ PRIMITIVES = (
     #    barrier between the jaws.
     Primitive(
         "Transfer approach grasp to grasp",
-        Move("grasp", Frame(-0.07, -0.05, 0.033999999999999996, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0)),  # grasp
+        Move("grasp", Frame(0.07, -0.05, 0.033999999999999996, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0)),  # grasp
         sensors=("Ip", "Ep", "Ig"),
         start=all_of(
             Ip("gripper") == frame("approach_grasp"),
@@ -128,7 +128,7 @@ PRIMITIVES = (
     #    bound to the pose of approach_grasp. Losing the part is a failure.
     Primitive(
         "Transfer grasp to depart grasp",
-        Move("depart_grasp", Frame(-0.07, -0.05, 0.08399999999999999, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0)),  # depart_grasp
+        Move("depart_grasp", Frame(0.07, -0.05, 0.08399999999999999, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0)),  # depart_grasp
         sensors=("Ep", "Ig", "Ip"),
         start=all_of(
             Ep("peg") == "interrupt",
@@ -144,7 +144,7 @@ PRIMITIVES = (
     #    approach_hole is bound to the pose of approach_hole_tilt, which the next row starts from.
     Primitive(
         "Transfer depart grasp to approach hole",
-        Move("approach_hole", Frame(-0.0670485322061206, -0.05, 0.09174182898794789, 0.06161682018879215, -0.7044170408712598, -0.7044170408712598, 0.06161682018879215)),  # approach_hole
+        Move("approach_hole", Frame(0.07295146779387941, -0.05, 0.09174182898794789, 0.06161682018879215, -0.7044170408712598, -0.7044170408712598, 0.06161682018879215)),  # approach_hole
         sensors=("Ip", "Ep", "Ig"),
         start=all_of(
             Ip("gripper") == frame("depart_grasp"),
@@ -163,7 +163,7 @@ PRIMITIVES = (
     #    in Close gripper). Then: inserting when the tip is below the entry, else departing.
     Primitive(
         "Transfer approach hole to hole (approaching)",
-        Move("assembly", Frame(-0.07, -0.05, 0.033999999999999996, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0)),  # assembly
+        Move("assembly", Frame(0.07, -0.05, 0.033999999999999996, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0)),  # assembly
         sensors=("Ip", "Ep", "Ig", "Ef"),
         start=all_of(
             Ip("gripper") == frame("approach_hole_tilt"),
@@ -182,7 +182,7 @@ PRIMITIVES = (
     #    height (depart_tilt).
     Primitive(
         "Transfer hole to depart hole (departing)",
-        Move("depart_hole_tilt", Frame(-0.0670485322061206, -0.05, 0.09174182898794789, 0.06161682018879215, -0.7044170408712598, -0.7044170408712598, 0.06161682018879215)),  # depart_hole_tilt
+        Move("depart_hole_tilt", Frame(0.07295146779387941, -0.05, 0.09174182898794789, 0.06161682018879215, -0.7044170408712598, -0.7044170408712598, 0.06161682018879215)),  # depart_hole_tilt
         sensors=("Ep", "Ig", "Ef", "Ip"),
         start=all_of(
             Ep("peg") == "interrupt",
@@ -220,7 +220,7 @@ PRIMITIVES = (
     #    compliance), so the part straightens into the hole.
     Primitive(
         "Inserting peg",
-        HybridMove("assembly", Frame(-0.07, -0.05, 0.033999999999999996, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0)),  # assembly
+        HybridMove("assembly", Frame(0.07, -0.05, 0.033999999999999996, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0)),  # assembly
         sensors=("Ep", "Ig", "Ef", "Ip"),
         start=all_of(
             Ep("peg") == "interrupt",
@@ -234,7 +234,7 @@ PRIMITIVES = (
         ),
         coc=TIP,
         coc_frame=Frame(0.0, 0.0, 0.016999999999999994, 1.0, 0.0, 0.0, 0.0),
-        cf=ComplianceFrame("hole", Frame(-0.07, -0.05, 0.041999999999999996, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0), ("tx", "ty", "rx", "ry")),
+        cf=ComplianceFrame("hole", Frame(0.07, -0.05, 0.041999999999999996, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0), ("tx", "ty", "rx", "ry")),
     ),
     # 10. Open gripper
     #    Table II row 10: release the part at the assembled depth.
@@ -253,7 +253,7 @@ PRIMITIVES = (
     #    Table II row 11: retreat along the depart direction.
     Primitive(
         "Transfer to depart assembly",
-        Move("depart_assembly", Frame(-0.07, -0.05, 0.08399999999999999, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0)),  # depart_assembly
+        Move("depart_assembly", Frame(0.07, -0.05, 0.08399999999999999, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0)),  # depart_assembly
         sensors=("Ep", "Ig", "Ip"),
         start=all_of(
             Ep("peg") == "interrupt",
@@ -275,8 +275,8 @@ TASK = TaskSpec(
     frames=FRAMES,
     parameters=PARAMETERS,
     depart_direction=(0.0, 0.0, 1.0),
-    active=("Spacer3",),
-    passive=("Base", "Sideplate1", "Spacer4", "Axis", "Pendulum"),
+    active=("Spacer4",),
+    passive=("Base", "Sideplate1", "Spacer1", "Spacer2", "Spacer3"),
     tool="jaw_gripper_1",
     tool_kinds=TOOL_KINDS,
 )

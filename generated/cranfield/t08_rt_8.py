@@ -1,9 +1,8 @@
-"""Robot task 8 of cranfield.andor: RT_8, PegInHoleN (2 times).
+"""Robot task 8 of cranfield.andor: RT_8, PegInHole.
 
-RT = <PegInHoleN, C = {active: SpacingPiece; passive: Base, Sideplate1, Spacer1, Spacer2, Spacer3, Spacer4, Axis, Pendulum}, LDS = halfline, Tool = jaw_gripper_1>
-SSR: Spacer1.Shaft2 FITS SpacingPiece.Hole1
-SSR: Spacer2.Shaft2 FITS SpacingPiece.Hole2
-SSR: Sideplate1.Face14 AGAINST SpacingPiece.Face1
+RT = <PegInHole, C = {active: Pendulum; passive: Base, Sideplate1, Spacer1, Spacer2, Spacer3, Spacer4, Axis, SpacingPiece}, LDS = halfline, Tool = jaw_gripper_1>
+SSR: Axis.Shaft3 FITS Pendulum.Hole
+SSR: Sideplate1.Face14 AGAINST Pendulum.Face1
 Frames are TCP poses in the world frame of the workcell: Frame(x, y, z, qw, qx, qy, qz), metres.
 """
 # Generated from cranfield.tasks.xmi by highlap-mde 0.1.0 (target python_controller).
@@ -38,19 +37,19 @@ from highlap_mde.runtime import (
 # endregion
 
 NAME = "RT_8"
-TYPE = "PegInHoleN"
+TYPE = "PegInHole"
 
 FRAMES = {
-    "approach_grasp": Frame(0.0, 0.0, 0.081, 0.0, 0.0, 1.0, 0.0),
-    "grasp": Frame(0.0, 0.0, 0.031, 0.0, 0.0, 1.0, 0.0),
-    "depart_grasp": Frame(0.0, 0.0, 0.081, 0.0, 0.0, 1.0, 0.0),
-    "init": Frame(0.0, 0.0, 0.131, 0.0, 0.0, 1.0, 0.0),
-    "approach_hole": Frame(0.0, 0.0004340393814528552, 0.09646203367469822, 0.0, 0.0, 0.9961961327668584, -0.08713934278129419),
-    "approach_hole_tilt": Frame(0.0, 0.0004340393814528552, 0.09646203367469822, 0.0, 0.0, 0.9961961327668584, -0.08713934278129419),
-    "depart_hole_tilt": Frame(0.0, 0.0004340393814528552, 0.09646203367469822, 0.0, 0.0, 0.9961961327668584, -0.08713934278129419),
-    "hole": Frame(0.0, 0.0, 0.0465, 0.0, 0.0, 1.0, 0.0),
-    "assembly": Frame(0.0, 0.0, 0.031, 0.0, 0.0, 1.0, 0.0),
-    "depart_assembly": Frame(0.0, 0.0, 0.081, 0.0, 0.0, 1.0, 0.0),
+    "approach_grasp": Frame(0.031, 0.045, 0.079, 0.0, 0.0, 1.0, 0.0),
+    "grasp": Frame(0.031, 0.045, 0.029, 0.0, 0.0, 1.0, 0.0),
+    "depart_grasp": Frame(0.031, 0.045, 0.079, 0.0, 0.0, 1.0, 0.0),
+    "init": Frame(0.031, 0.045, 0.129, 0.0, 0.0, 1.0, 0.0),
+    "approach_hole": Frame(0.031, 0.04508680787629057, 0.08349240673493966, 0.0, 0.0, 0.9961961327668584, -0.08713934278129419),
+    "approach_hole_tilt": Frame(0.031, 0.04508680787629057, 0.08349240673493966, 0.0, 0.0, 0.9961961327668584, -0.08713934278129419),
+    "depart_hole_tilt": Frame(0.031, 0.04508680787629057, 0.08349240673493966, 0.0, 0.0, 0.9961961327668584, -0.08713934278129419),
+    "hole": Frame(0.031, 0.045, 0.0335, 0.0, 0.0, 1.0, 0.0),
+    "assembly": Frame(0.031, 0.045, 0.029, 0.0, 0.0, 1.0, 0.0),
+    "depart_assembly": Frame(0.031, 0.045, 0.079, 0.0, 0.0, 1.0, 0.0),
 }
 
 PARAMETERS = {
@@ -81,7 +80,7 @@ PRIMITIVES = (
     #    and destroy sensors bound it explicitly.
     Primitive(
         "Transfer init to approach grasp",
-        Move("approach_grasp", Frame(0.0, 0.0, 0.081, 0.0, 0.0, 1.0, 0.0)),  # approach_grasp
+        Move("approach_grasp", Frame(0.031, 0.045, 0.079, 0.0, 0.0, 1.0, 0.0)),  # approach_grasp
         sensors=("Ip", "Ig", "St", "Sa", "Sf"),
         start=all_of(
             Ip("gripper") == frame("init"),
@@ -102,7 +101,7 @@ PRIMITIVES = (
     #    barrier between the jaws.
     Primitive(
         "Transfer approach grasp to grasp",
-        Move("grasp", Frame(0.0, 0.0, 0.031, 0.0, 0.0, 1.0, 0.0)),  # grasp
+        Move("grasp", Frame(0.031, 0.045, 0.029, 0.0, 0.0, 1.0, 0.0)),  # grasp
         sensors=("Ip", "Ep", "Ig"),
         start=all_of(
             Ip("gripper") == frame("approach_grasp"),
@@ -129,7 +128,7 @@ PRIMITIVES = (
     #    bound to the pose of approach_grasp. Losing the part is a failure.
     Primitive(
         "Transfer grasp to depart grasp",
-        Move("depart_grasp", Frame(0.0, 0.0, 0.081, 0.0, 0.0, 1.0, 0.0)),  # depart_grasp
+        Move("depart_grasp", Frame(0.031, 0.045, 0.079, 0.0, 0.0, 1.0, 0.0)),  # depart_grasp
         sensors=("Ep", "Ig", "Ip"),
         start=all_of(
             Ep("peg") == "interrupt",
@@ -141,11 +140,11 @@ PRIMITIVES = (
         ),
     ),
     # 5. Transfer depart grasp to approach hole
-    #    As Table II row 5: to the tilted approach above the holes (the hole frame is that of the
-    #    peg that engages first).
+    #    Table II row 5 (Move(Approach_assembly)): to the tilted approach above the hole;
+    #    approach_hole is bound to the pose of approach_hole_tilt, which the next row starts from.
     Primitive(
         "Transfer depart grasp to approach hole",
-        Move("approach_hole", Frame(0.0, 0.0004340393814528552, 0.09646203367469822, 0.0, 0.0, 0.9961961327668584, -0.08713934278129419)),  # approach_hole
+        Move("approach_hole", Frame(0.031, 0.04508680787629057, 0.08349240673493966, 0.0, 0.0, 0.9961961327668584, -0.08713934278129419)),  # approach_hole
         sensors=("Ip", "Ep", "Ig"),
         start=all_of(
             Ip("gripper") == frame("depart_grasp"),
@@ -157,14 +156,15 @@ PRIMITIVES = (
             Ep("peg") == "no_peg",
         ),
     ),
-    # 6. Transfer approach hole to hole (first contact)
-    #    The tilted part moves down until its leading edge touches (first contact); no spiral
-    #    search: with n pegs the contact force does not tell which peg missed, so a missed first
-    #    contact is a timeout failure.
+    # 6. Transfer approach hole to hole (approaching)
+    #    Table II row 6 (Move(hole_monitor)): the tilted part moves down toward the hole, monitored
+    #    by the force sensor; the target lies beyond the contact (assembly) so that the contact, not
+    #    the arrival, ends it. Table II prints the free axes as 'tz, ry, ry', read as tz, rx, ry (as
+    #    in Close gripper). Then: inserting when the tip is below the entry, else departing.
     Primitive(
-        "Transfer approach hole to hole (first contact)",
-        Move("assembly", Frame(0.0, 0.0, 0.031, 0.0, 0.0, 1.0, 0.0)),  # assembly
-        sensors=("Ip", "Ep", "Ig", "Ef", "St"),
+        "Transfer approach hole to hole (approaching)",
+        Move("assembly", Frame(0.031, 0.045, 0.029, 0.0, 0.0, 1.0, 0.0)),  # assembly
+        sensors=("Ip", "Ep", "Ig", "Ef"),
         start=all_of(
             Ip("gripper") == frame("approach_hole_tilt"),
             Ep("peg") == "interrupt",
@@ -173,55 +173,71 @@ PRIMITIVES = (
         goal=any_of(
             Ep("peg") == "no_peg",
             Ef("gripper") >= param("epsilon"),
-            St("move") == "TimeOut",
         ),
         cf=ComplianceFrame("", None, ("tz", "rx", "ry")),
+        successors=("Inserting peg", "Transfer hole to depart hole (departing)"),
     ),
-    # 7. Align pegs
-    #    Rotate back from the tilt to the untilted hole pose about the tip while pushing along the
-    #    axis (tz force controlled with insertion_force) and complying laterally, until every peg
-    #    has entered its hole (all n engage together).
+    # 7. Transfer hole to depart hole (departing)
+    #    Table II row 7: the tip met the surface beside the hole; rise back to the tilted approach
+    #    height (depart_tilt).
     Primitive(
-        "Align pegs",
-        HybridMove("hole", Frame(0.0, 0.0, 0.0465, 0.0, 0.0, 1.0, 0.0), wrench=(0.0, 0.0, 10.0, 0.0, 0.0, 0.0)),  # hole
-        sensors=("Ep", "Ig", "Ef", "Ip", "St"),
+        "Transfer hole to depart hole (departing)",
+        Move("depart_hole_tilt", Frame(0.031, 0.04508680787629057, 0.08349240673493966, 0.0, 0.0, 0.9961961327668584, -0.08713934278129419)),  # depart_hole_tilt
+        sensors=("Ep", "Ig", "Ef", "Ip"),
+        start=all_of(
+            Ep("peg") == "interrupt",
+            Ig("gripper") == "on",
+            Ef("gripper") >= param("epsilon"),
+            Ip("TCP.z") >= param("hole_topz"),
+        ),
+        goal=any_of(
+            Ep("peg") == "no_peg",
+            Ip("TCP.z") >= frame("depart_hole_tilt"),
+        ),
+    ),
+    # 8. Transfer depart hole to approach hole-next (next_holeposition)
+    #    Table II row 8: the next position of the square spiral search (computed by the runtime,
+    #    step search_step) within searcharea_xy; then approaching again.
+    Primitive(
+        "Transfer depart hole to approach hole-next (next_holeposition)",
+        Move("hole_next"),  # hole_next
+        sensors=("Ep", "Ig", "Ip"),
+        start=all_of(
+            Ep("peg") == "interrupt",
+            Ig("gripper") == "on",
+            Ip("TCP.z") >= frame("approach_hole_tilt"),
+        ),
+        goal=any_of(
+            Ep("peg") == "no_peg",
+            Ip("TCP.xy") >= param("searcharea_xy"),
+            Ip("gripper") == frame("approach_hole_tilt_next"),
+        ),
+        successors=("Transfer approach hole to hole (approaching)",),
+    ),
+    # 9. Inserting peg
+    #    Table II row 9: the tip is in the hole; a hybrid motion to the assembled depth, position
+    #    controlled along the axis, compliant laterally and in tilt about the tip (the centre of
+    #    compliance), so the part straightens into the hole.
+    Primitive(
+        "Inserting peg",
+        HybridMove("assembly", Frame(0.031, 0.045, 0.029, 0.0, 0.0, 1.0, 0.0)),  # assembly
+        sensors=("Ep", "Ig", "Ef", "Ip"),
         start=all_of(
             Ep("peg") == "interrupt",
             Ig("gripper") == "on",
             Ef("TCP") >= param("epsilon"),
-        ),
-        goal=any_of(
-            Ep("peg") == "no_peg",
-            Ip("peg_tip.z") < param("all_engaged_z"),
-            St("move") == "TimeOut",
-        ),
-        coc=TIP,
-        coc_frame=Frame(0.0, 0.0, 0.0024999999999999988, 1.0, 0.0, 0.0, 0.0),
-        cf=ComplianceFrame("hole", Frame(0.0, 0.0, 0.0465, 0.0, 0.0, 1.0, 0.0), ("tx", "ty", "tz")),
-    ),
-    # 8. Inserting pegs
-    #    As Table II row 9, for all pegs at once: position controlled along the axis, compliant
-    #    laterally and in tilt about the tip.
-    Primitive(
-        "Inserting pegs",
-        HybridMove("assembly", Frame(0.0, 0.0, 0.031, 0.0, 0.0, 1.0, 0.0)),  # assembly
-        sensors=("Ep", "Ig", "Ef", "Ip", "St"),
-        start=all_of(
-            Ep("peg") == "interrupt",
-            Ig("gripper") == "on",
-            Ip("peg_tip.z") < param("all_engaged_z"),
+            Ip("peg_tip.z") < param("hole_topz"),
         ),
         goal=any_of(
             Ep("peg") == "no_peg",
             Ip("peg_tip") == "in_hole",
-            St("move") == "TimeOut",
         ),
         coc=TIP,
-        coc_frame=Frame(0.0, 0.0, 0.0024999999999999988, 1.0, 0.0, 0.0, 0.0),
-        cf=ComplianceFrame("hole", Frame(0.0, 0.0, 0.0465, 0.0, 0.0, 1.0, 0.0), ("tx", "ty", "rx", "ry")),
+        coc_frame=Frame(0.031, 0.0, 0.0005000000000000004, 1.0, 0.0, 0.0, 0.0),
+        cf=ComplianceFrame("hole", Frame(0.031, 0.045, 0.0335, 0.0, 0.0, 1.0, 0.0), ("tx", "ty", "rx", "ry")),
     ),
-    # 9. Open gripper
-    #    As Table II row 10.
+    # 10. Open gripper
+    #    Table II row 10: release the part at the assembled depth.
     Primitive(
         "Open gripper",
         OperateTool(False),
@@ -233,11 +249,11 @@ PRIMITIVES = (
         ),
         goal=Ig("gripper") == "off",
     ),
-    # 10. Transfer to depart assembly
-    #    As Table II row 11.
+    # 11. Transfer to depart assembly
+    #    Table II row 11: retreat along the depart direction.
     Primitive(
         "Transfer to depart assembly",
-        Move("depart_assembly", Frame(0.0, 0.0, 0.081, 0.0, 0.0, 1.0, 0.0)),  # depart_assembly
+        Move("depart_assembly", Frame(0.031, 0.045, 0.079, 0.0, 0.0, 1.0, 0.0)),  # depart_assembly
         sensors=("Ep", "Ig", "Ip"),
         start=all_of(
             Ep("peg") == "interrupt",
@@ -259,8 +275,8 @@ TASK = TaskSpec(
     frames=FRAMES,
     parameters=PARAMETERS,
     depart_direction=(0.0, 0.0, 1.0),
-    active=("SpacingPiece",),
-    passive=("Base", "Sideplate1", "Spacer1", "Spacer2", "Spacer3", "Spacer4", "Axis", "Pendulum"),
+    active=("Pendulum",),
+    passive=("Base", "Sideplate1", "Spacer1", "Spacer2", "Spacer3", "Spacer4", "Axis", "SpacingPiece"),
     tool="jaw_gripper_1",
     tool_kinds=TOOL_KINDS,
 )

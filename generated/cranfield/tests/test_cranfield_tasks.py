@@ -125,8 +125,9 @@ NOMINAL = {
         "Close gripper",
         "Transfer grasp to depart grasp",
         "Transfer depart grasp to approach hole",
-        "Transfer approach hole to hole (approaching)",
-        "Inserting peg",
+        "Transfer approach hole to hole (first contact)",
+        "Align pegs",
+        "Inserting pegs",
         "Open gripper",
         "Transfer to depart assembly",
     ),
@@ -136,9 +137,8 @@ NOMINAL = {
         "Close gripper",
         "Transfer grasp to depart grasp",
         "Transfer depart grasp to approach hole",
-        "Transfer approach hole to hole (first contact)",
-        "Align pegs",
-        "Inserting pegs",
+        "Transfer approach hole to hole (approaching)",
+        "Inserting peg",
         "Open gripper",
         "Transfer to depart assembly",
     ),
@@ -157,7 +157,7 @@ NOMINAL = {
 }
 
 #: the tasks with a search (a Move to hole_next)
-SEARCHING = ("RT_2", "RT_3", "RT_4", "RT_5", "RT_6", "RT_7", )
+SEARCHING = ("RT_2", "RT_3", "RT_4", "RT_5", "RT_6", "RT_8", )
 
 WORKCELL = json.loads((data_dir("sim") / "workcell.json").read_text(encoding="utf-8"))
 
