@@ -110,3 +110,13 @@ def test_cache_is_shared_between_halves():
     assert chk.cached_pairs() == 3  # only (1, 0) was new
     assert chk.sweep_free([2], [1], UP) and chk.cached_pairs() == 3
     assert not chk.sweep_free([0], [1, 2], UP) and chk.cached_pairs() == 4
+
+
+@pytest.mark.parametrize("thickness", [1e-3, 2.5e-5, 1.5e-5])
+def test_shrunk_piece_lies_inside_every_moved_facet_plane(thickness):
+    from scipy.spatial import ConvexHull
+
+    v = box((0, 0, 0), (0.05, 0.02, thickness)).vertices
+    eq = ConvexHull(v).equations
+    s = shrink_convex(v, SHRINK)
+    assert np.all(s @ eq[:, :3].T + eq[:, 3] + SHRINK <= 1e-12)

@@ -93,23 +93,28 @@ class _LazyPieces:
 def shrink_convex(vertices: np.ndarray, delta: float) -> np.ndarray:
     """The vertices of a convex polytope with every facet moved inward by ``delta`` (m).
 
-    A piece thinner than ``2 delta`` is scaled about its centroid instead."""
+    Either way the result lies inside every facet plane moved by ``delta``: by an
+    exact half-space intersection, or -- for a piece thinner than ``2 delta`` or a
+    degenerate one -- by scaling about its centre far enough for every facet."""
     pts = np.asarray(vertices, float)
     try:
         hull = ConvexHull(pts)
-        eq = hull.equations.copy()  # a.x + b <= 0 inside, |a| = 1
-        eq[:, 3] += delta
-        centre = pts[hull.vertices].mean(axis=0)
-        if np.all(eq[:, :3] @ centre + eq[:, 3] < -1e-12):
-            hs = HalfspaceIntersection(eq, centre)
-            out = hs.intersections
+    except Exception:  # a flat piece has no volume to keep: its centre stands for it
+        return pts.mean(axis=0, keepdims=True).repeat(max(1, len(pts)), axis=0)
+    eq = hull.equations  # a.x + b <= 0 inside, |a| = 1
+    centre = pts[hull.vertices].mean(axis=0)
+    depth = -(eq[:, :3] @ centre + eq[:, 3])  # distance of the centre from each facet
+    if np.all(depth > delta * (1 + 1e-6)):
+        try:
+            moved = eq.copy()
+            moved[:, 3] += delta
+            out = HalfspaceIntersection(moved, centre).intersections
             if len(out) >= 4 and np.all(np.isfinite(out)):
                 return np.asarray(out)
-    except Exception:  # degenerate (flat) piece: fall through to scaling
-        pass
-    centre = pts.mean(axis=0)
-    size = float(np.max(np.linalg.norm(pts - centre, axis=1))) or 1.0
-    return centre + (pts - centre) * max(0.0, 1.0 - delta / size)
+        except Exception:  # qhull gave up: scale instead (still inside the moved planes)
+            pass
+    factor = max(0.0, 1.0 - delta / float(depth.min())) if depth.min() > 0 else 0.0
+    return centre + (pts - centre) * factor
 
 
 def _collide(a: Any, b: Any) -> bool:
@@ -132,9 +137,9 @@ class SweepChecker:
         self.margin = margin
         self._fixed: dict[int, _LazyPieces] = {}
         self._fixed_boxes: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-        self._planes: dict[tuple[int, bool], list[tuple[np.ndarray, np.ndarray]]] = {}
-        self._shrunk: dict[int, list[np.ndarray]] = {}
-        self._shrunk_pieces: dict[int, _LazyPieces] = {}
+        self._planes: dict[int, list[tuple[np.ndarray, np.ndarray]]] = {}
+        self._shrunk: dict[tuple[int, int], np.ndarray] = {}
+        self._shrunk_pieces: dict[tuple[int, int], Piece] = {}
         self._swept: dict[tuple[int, int, tuple[float, ...]], Piece] = {}
         self._boxes: dict[tuple[int, tuple[float, ...]], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self._pair: dict[tuple[int, int, tuple[float, ...]], bool] = {}
@@ -149,26 +154,28 @@ class SweepChecker:
             out = self._fixed[i] = _LazyPieces(self.raw[i])
         return out
 
-    def shrunk(self, i: int) -> list[np.ndarray]:
-        out = self._shrunk.get(i)
+    def shrunk(self, i: int, k: int) -> np.ndarray:
+        """Piece k of component i offset inward by the shrink (computed on first use)."""
+        out = self._shrunk.get((i, k))
         if out is None:
-            out = self._shrunk[i] = [shrink_convex(v, self.shrink) for v in self.raw[i]]
+            out = self._shrunk[(i, k)] = shrink_convex(self.raw[i][k], self.shrink)
         return out
 
-    def shrunk_pieces(self, i: int) -> _LazyPieces:
-        out = self._shrunk_pieces.get(i)
+    def shrunk_piece(self, i: int, k: int) -> Piece:
+        out = self._shrunk_pieces.get((i, k))
         if out is None:
-            out = self._shrunk_pieces[i] = _LazyPieces(self.shrunk(i))
+            out = self._shrunk_pieces[(i, k)] = _piece(self.shrunk(i, k))
         return out
 
     def _swept_boxes(self, i: int, d: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Bounding boxes (lo, hi) of every swept piece of component i, and the lengths."""
+        """Bounding boxes (lo, hi) of every swept piece of component i (of the unshrunk
+        piece: a box around the shrunk one too), and the sweep lengths."""
         key = (i, _key(d))
         boxes = self._boxes.get(key)
         if boxes is None:
             top = float((self._all @ d).max())
             los, his, lengths = [], [], []
-            for v in self.shrunk(i):
+            for v in self.raw[i]:
                 length = top - float((v @ d).min()) + self.margin
                 los.append(np.minimum(v.min(axis=0), v.min(axis=0) + length * d))
                 his.append(np.maximum(v.max(axis=0), v.max(axis=0) + length * d))
@@ -182,24 +189,10 @@ class SweepChecker:
         key = (i, k, _key(d))
         piece = self._swept.get(key)
         if piece is None:
-            v = self.shrunk(i)[k]
+            v = self.shrunk(i, k)
             length = float(self._swept_boxes(i, d)[2][k])
             piece = self._swept[key] = _piece(np.vstack([v, v + length * d]))
         return piece
-
-    def _pieces_collide(self, moving: list[Piece], other: list[Piece]) -> bool:
-        if not moving or not other:
-            return False
-        mlo = np.array([m.lo for m in moving])
-        mhi = np.array([m.hi for m in moving])
-        olo = np.array([o.lo for o in other])
-        ohi = np.array([o.hi for o in other])
-        overlap = np.all(mlo[:, None, :] <= ohi[None, :, :], axis=2) & np.all(olo[None, :, :] <= mhi[:, None, :], axis=2)
-        for i, j in zip(*np.nonzero(overlap), strict=True):
-            self.queries += 1
-            if _collide(moving[i].obj, other[j].obj):
-                return True
-        return False
 
     def cached_pairs(self) -> int:
         """How many (moving, other, direction) sweep results are cached."""
@@ -221,18 +214,20 @@ class SweepChecker:
             return False
         olo, ohi = fixed
         overlap = np.all(mlo[:, None, :] <= ohi[None, :, :], axis=2) & np.all(olo[None, :, :] <= mhi[:, None, :], axis=2)
-        moving_planes, moving_verts = self.planes(moving, shrunk=True), self.shrunk(moving)
-        other_planes, other_verts = self.planes(other, shrunk=False), self.raw[other]
+        planes_m, verts_m = self.planes(moving), self.raw[moving]
+        planes_o, verts_o = self.planes(other), self.raw[other]
+        delta = self.shrink
         for k, j in zip(*np.nonzero(overlap), strict=True):
-            # an exact, cheap test first: a facet plane of either piece that stays between
-            # them during the whole sweep (its normal does not turn toward the motion)
-            a, b = moving_planes[k]
+            # exact, cheap tests first: a facet plane of either piece that stays between
+            # them during the whole sweep (its normal does not turn toward the motion).
+            # The moving piece is shrunk: inside its facet planes moved in by delta.
+            a, b = planes_m[k]
             sel = a @ d <= 1e-12
-            if sel.any() and np.any((other_verts[j] @ a[sel].T).min(axis=0) + b[sel] > 1e-12):
+            if sel.any() and np.any((verts_o[j] @ a[sel].T).min(axis=0) + b[sel] + delta > 1e-12):
                 continue
-            a, b = other_planes[j]
+            a, b = planes_o[j]
             sel = a @ d >= -1e-12
-            if sel.any() and np.any((moving_verts[k] @ a[sel].T).min(axis=0) + b[sel] > 1e-12):
+            if sel.any() and np.any((verts_m[k] @ a[sel].T).min(axis=0) + b[sel] > 1e-12):
                 continue
             self.queries += 1
             if _collide(self.swept_piece(moving, int(k), d).obj, self.fixed(other)[j].obj):
@@ -241,39 +236,38 @@ class SweepChecker:
 
     def _overlap_hits(self, a: int, b: int) -> bool:
         """Whether the shrunk pieces of a intersect the pieces of b in place."""
-        sa, ra = self.shrunk(a), self.raw[b]
-        if not sa or not ra:
+        ra, rb = self.raw[a], self.raw[b]
+        if not ra or not rb:
             return False
-        alo = np.array([v.min(axis=0) for v in sa])
-        ahi = np.array([v.max(axis=0) for v in sa])
+        alo, ahi = self.fixed_boxes(a)
         blo, bhi = self.fixed_boxes(b)
         overlap = np.all(alo[:, None, :] <= bhi[None, :, :], axis=2) & np.all(blo[None, :, :] <= ahi[:, None, :], axis=2)
-        pa, pb = self.planes(a, shrunk=True), self.planes(b, shrunk=False)
+        pa, pb = self.planes(a), self.planes(b)
+        delta = self.shrink
         for k, j in zip(*np.nonzero(overlap), strict=True):
             n, off = pa[k]
-            if len(n) and np.any((ra[j] @ n.T).min(axis=0) + off > 1e-12):
+            if len(n) and np.any((rb[j] @ n.T).min(axis=0) + off + delta > 1e-12):
                 continue
             n, off = pb[j]
-            if len(n) and np.any((sa[k] @ n.T).min(axis=0) + off > 1e-12):
+            if len(n) and np.any((ra[k] @ n.T).min(axis=0) + off + delta > 1e-12):
                 continue
             self.queries += 1
-            if _collide(self.shrunk_pieces(a)[k].obj, self.fixed(b)[j].obj):
+            if _collide(self.shrunk_piece(a, int(k)).obj, self.fixed(b)[j].obj):
                 return True
         return False
 
-    def planes(self, i: int, shrunk: bool) -> list[tuple[np.ndarray, np.ndarray]]:
+    def planes(self, i: int) -> list[tuple[np.ndarray, np.ndarray]]:
         """Outward unit facet normals a and offsets b (a.x + b <= 0 inside) of each piece."""
-        key = (i, shrunk)
-        out = self._planes.get(key)
+        out = self._planes.get(i)
         if out is None:
             out = []
-            for v in (self.shrunk(i) if shrunk else self.raw[i]):
+            for v in self.raw[i]:
                 try:
                     eq = ConvexHull(v).equations
                     out.append((eq[:, :3], eq[:, 3]))
                 except Exception:  # a flat piece: no separating planes of its own
                     out.append((np.zeros((0, 3)), np.zeros(0)))
-            self._planes[key] = out
+            self._planes[i] = out
         return out
 
     def fixed_boxes(self, i: int) -> tuple[np.ndarray, np.ndarray]:
