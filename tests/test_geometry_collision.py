@@ -120,3 +120,4 @@ def test_shrunk_piece_lies_inside_every_moved_facet_plane(thickness):
     eq = ConvexHull(v).equations
     s = shrink_convex(v, SHRINK)
     assert np.all(s @ eq[:, :3].T + eq[:, 3] + SHRINK <= 1e-12)
+    assert (len(s) == 0) == (thickness < 2 * SHRINK)  # a sliver thinner than two shrinks vanishes

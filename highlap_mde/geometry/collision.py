@@ -93,14 +93,15 @@ class _LazyPieces:
 def shrink_convex(vertices: np.ndarray, delta: float) -> np.ndarray:
     """The vertices of a convex polytope with every facet moved inward by ``delta`` (m).
 
-    Either way the result lies inside every facet plane moved by ``delta``: by an
-    exact half-space intersection, or -- for a piece thinner than ``2 delta`` or a
-    degenerate one -- by scaling about its centre far enough for every facet."""
+    The result lies inside every facet plane moved by ``delta``: by an exact half-space
+    intersection, or, should qhull fail, by scaling about the centre far enough for
+    every facet. A piece with no point more than ``delta`` inside (thinner than
+    ``2 delta``, or flat) vanishes: the result is empty."""
     pts = np.asarray(vertices, float)
     try:
         hull = ConvexHull(pts)
-    except Exception:  # a flat piece has no volume to keep: its centre stands for it
-        return pts.mean(axis=0, keepdims=True).repeat(max(1, len(pts)), axis=0)
+    except Exception:  # a flat piece has no volume to keep
+        return np.zeros((0, 3))
     eq = hull.equations  # a.x + b <= 0 inside, |a| = 1
     centre = pts[hull.vertices].mean(axis=0)
     depth = -(eq[:, :3] @ centre + eq[:, 3])  # distance of the centre from each facet
@@ -113,7 +114,9 @@ def shrink_convex(vertices: np.ndarray, delta: float) -> np.ndarray:
                 return np.asarray(out)
         except Exception:  # qhull gave up: scale instead (still inside the moved planes)
             pass
-    factor = max(0.0, 1.0 - delta / float(depth.min())) if depth.min() > 0 else 0.0
+    if depth.min() <= delta * (1 + 1e-6):
+        return np.zeros((0, 3))
+    factor = 1.0 - delta / float(depth.min())
     return centre + (pts - centre) * factor
 
 
@@ -229,6 +232,8 @@ class SweepChecker:
             sel = a @ d >= -1e-12
             if sel.any() and np.any((verts_m[k] @ a[sel].T).min(axis=0) + b[sel] > 1e-12):
                 continue
+            if not len(self.shrunk(moving, int(k))):
+                continue  # nothing of this piece is more than the shrink inside it
             self.queries += 1
             if _collide(self.swept_piece(moving, int(k), d).obj, self.fixed(other)[j].obj):
                 return True
@@ -250,6 +255,8 @@ class SweepChecker:
                 continue
             n, off = pb[j]
             if len(n) and np.any((ra[k] @ n.T).min(axis=0) + off + delta > 1e-12):
+                continue
+            if not len(self.shrunk(a, int(k))):
                 continue
             self.queries += 1
             if _collide(self.shrunk_piece(a, int(k)).obj, self.fixed(b)[j].obj):
