@@ -2,7 +2,10 @@
 
 * :func:`to_model` turns a :class:`~highlap_mde.planning.planner.PlanResult` into an
   ``andor.AndOrGraph`` that refers into the assembly model (nodes numbered in
-  discovery order from the root, 1 first; hyperarcs likewise).
+  discovery order from the root, 1 first; hyperarcs likewise). A hyperarc's ssrs are
+  all SSRs of the relations between its two children, its stability that of the
+  subassembly it makes (the parent; Fig. 6 prints it under the parent node), its
+  depart direction the direction in which the active child leaves.
 * :func:`plan_blocks` / :func:`render_plan_text` write one Fig. 6 block per hyperarc
   of a plan, in execution order (the first assembly operation first); the left node
   is the active child, the right node the passive one. :func:`parse_plan_text` reads
@@ -62,12 +65,13 @@ def to_model(result: Any, assembly: Any, name: str | None = None) -> Any:
         node = A.Node(number=k)
         for i in bits(mask):
             node.components.append(comps[i])
-        node.nodeCost = float(round(nr.cost, 12)) + 0.0
+        if nr.cost:
+            node.nodeCost = float(round(nr.cost, 12)) + 0.0
         st = nr.stability
         if st is not None:
             node.stability = getattr(A.Stability, st.kind)
             for d, force in st.stable:
-                o = A.Orientation(maxContactForce=float(round(force, 9)) + 0.0)
+                o = A.Orientation(maxContactForce=float(round(force, 9)) + 0.0) if force else A.Orientation()
                 o.gravity.extend([float(x) + 0.0 for x in np.round(d, 12)])
                 node.stableOrientations.append(o)
             if st.preferred is not None:
@@ -89,10 +93,13 @@ def to_model(result: Any, assembly: Any, name: str | None = None) -> Any:
             h.departDirection.extend([float(x) + 0.0 for x in np.round(arc.depart, 12)])
             if h.parent.stability is not None and not _connectivity_only(result):
                 h.stability = h.parent.stability
-            h.arcCost = float(round(arc.cost, 12)) + 0.0
+            if arc.cost:
+                h.arcCost = float(round(arc.cost, 12)) + 0.0
             terms = A.CostTerms()
             for c in CRITERIA:
-                setattr(terms, c, float(round(arc.terms.get(c, 0.0), 12)) + 0.0)
+                value = float(round(arc.terms.get(c, 0.0), 12)) + 0.0
+                if value:  # 0 is the default: leave it unset (saved the same)
+                    setattr(terms, c, value)
             h.costs = terms
             graph.hyperarcs.append(h)
             arc_of[id(arc)] = h
