@@ -14,7 +14,7 @@ CRANFIELD = data_dir("examples") / "cranfield" / "cranfield.assembly.xmi"
 PEGS = ["Spacer1", "Spacer2", "Spacer3", "Spacer4", "Axis"]
 SUB6 = ["Base", "Sideplate1", *PEGS]
 
-# section V-B, with the active side of every SSR first
+# section V-B: type, n, C.c_a, the parts the paper names as C.c_p, LDS, SSR (the active side of every SSR first)
 EXPECTED = [
     ("Put-Down", 1, ["Sideplate1"], ["Base"], "halfspace",
      {"Sideplate1.Face1 against Base.Face1", "Sideplate1.Face2 against Base.Face2",
@@ -37,11 +37,10 @@ EXPECTED = [
 def check_nine_tasks(program, paper_order=True):
     """The nine tasks of section V-B with their type, n, C.c_a, SSR, LDS and tool.
 
-    With ``paper_order`` they come in the paper's order with the paper's passive
-    subassemblies; without it, RT_1 is the Put-Down, RT_9 the 5-times, the seven
-    between may come in any order that respects the precedences (SpacingPiece after
-    Spacer1 and Spacer2, Pendulum after Axis), and every passive half is what the
-    tasks before it built.
+    With ``paper_order`` they come in the paper's order; without it, RT_1 is the
+    Put-Down, RT_9 the 5-times, and the seven between may come in any order that
+    respects the precedences (SpacingPiece after Spacer1 and Spacer2, Pendulum after
+    Axis). Every passive half is what the tasks before it built.
     """
     doc = program_document(program)
     tasks = doc["tasks"]
@@ -59,7 +58,11 @@ def check_nine_tasks(program, paper_order=True):
         kind, n, active, passive, lds, ssr = by_active[task["active"][0]]
         assert (task["type"], task["n"], task["lds"], task["tool"]) == (kind, n, lds, "jaw_gripper_1"), task
         assert task["active"] == active, task
-        assert sorted(task["passive"]) == sorted(passive if paper_order else built), task
+        # the passive half is what the tasks before built (section V-B's subassembly_n; the paper
+        # writes C of RT_2..RT_6 as {SpacerK, Sideplate1}, the parts the SSRs join, on the Base)
+        assert sorted(task["passive"]) == sorted(built), task
+        if paper_order:  # the parts section V-B names as C.c_p are in it
+            assert set(passive) <= set(task["passive"]), task
         assert set(task["ssr"]) == ssr and len(task["ssr"]) == len(ssr), task
         # FITS first, as section V-B lists them
         kinds = [x.split()[1] for x in task["ssr"]]
@@ -72,7 +75,10 @@ pytestmark = pytest.mark.skipif(not CRANFIELD.is_file(), reason="the Cranfield e
 
 def test_paper_plan_over_the_shipped_example(tmp_path):
     """The paper's sequence as a hand-built plan over the shipped model: checks the model and the rules."""
-    arcs = [dict(active=e[2], passive=e[3], lds=e[4]) for e in EXPECTED]
+    arcs, built = [], ["Base"]
+    for e in EXPECTED:
+        arcs.append(dict(active=e[2], passive=list(built), lds=e[4]))
+        built += e[2]
     _, graph = build_graph(CRANFIELD, arcs, tmp_path)
     program = classify(graph)
     check_nine_tasks(program)
@@ -105,9 +111,6 @@ def test_planned_cranfield_gives_the_nine_tasks_of_section_v_b(planned):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason=(
-    "the planner breaks the tie among equal-cost plans differently: the paper's sequence costs the same as the "
-    "best plan (0.889), but best_plan keeps the first of the tied arcs it tries (Axis, Pendulum, Spacer4..1); "
-    "a tie-break toward the model's component order gives the paper's order"))
 def test_planned_cranfield_in_the_papers_order(planned):
+    """With the planner's tie-break by model order among equal-cost plans, RT_1..RT_9 in the paper's order."""
     check_nine_tasks(planned, paper_order=True)
