@@ -338,3 +338,35 @@ def test_cranfield_equal_cost_steps_follow_the_model_order_as_in_the_paper(cranf
     # RT_1 .. RT_9 of section V-B
     assert order == ["Sideplate1", "Spacer1", "Spacer2", "Spacer3", "Spacer4", "Axis", "SpacingPiece", "Pendulum",
                      "Sideplate2"]
+
+
+def test_unconnected_components_are_a_located_planning_error(tmp_path, capsys):
+    text = MOTOR.read_text()
+    start = text.index('  <relations p="case_left" q="case_right">')
+    end = text.index("</relations>", start) + len("</relations>\n")
+    start2 = text.index('  <relations p="crank" q="case_left">')
+    end2 = text.index("</relations>", start2) + len("</relations>\n")
+    cut = text[:start2] + text[end2:start] + text[end:]
+    bad = tmp_path / "apart.assembly.xmi"
+    bad.write_text(cut)
+    code, _, err = run_cli(["plan", str(bad), "-o", str(tmp_path / "out")], capsys)
+    assert code == 1 and "unconnected groups" in err and "case_left" in err and "Traceback" not in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_unknown_weight_is_a_planning_error(motor):
+    from highlap_mde.errors import PlanningError
+
+    _, assembly, _, _ = motor
+    with pytest.raises(PlanningError):
+        plan(assembly, PlanOptions(weights={"speed": 1.0}))
+
+
+def test_written_contacts_plan_the_same(motor, tmp_path, capsys):
+    code, _, err = run_cli(["plan", str(MOTOR), "-o", str(tmp_path), "--write-contacts", "--json"], capsys)
+    assert code == 0, err
+    first = ModelSet()
+    g1 = plan(first.load(MOTOR))
+    g2 = plan(ModelSet().load(tmp_path / "motor.assembly.xmi"))
+    assert [h.arcCost for h in g1.hyperarcs] == [h.arcCost for h in g2.hyperarcs]
+    assert [n.stability for n in g1.nodes] == [n.stability for n in g2.nodes]

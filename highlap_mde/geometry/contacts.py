@@ -289,9 +289,14 @@ def _model_contacts(relation: Any) -> list[Contact]:
 
 
 def relation_contacts(relation: Any) -> list[Contact]:
-    """The model's contacts of a relation when it gives any, else the derived ones."""
+    """The user's contacts of a relation when it gives any, else the ones derived from its
+    SSRs. Contacts marked ``derived`` in the model (written back by the tool) are a view
+    of the SSRs, so they are derived afresh rather than read."""
     given = _model_contacts(relation)
-    return given if given else derive_contacts(relation)
+    if given and not all(c.derived for c in given):
+        return [c for c in given if not c.derived]
+    derived = derive_contacts(relation)
+    return derived if derived or not given else given
 
 
 def assembly_contacts(assembly: Any) -> list[Contact]:

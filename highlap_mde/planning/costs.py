@@ -51,6 +51,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
+from highlap_mde.errors import PlanningError
+
 __all__ = ["CRITERIA", "DEFAULT_WEIGHTS", "weights_of", "weighted"]
 
 CRITERIA = ("stability", "separability", "parallelism", "directionality", "reorientations")
@@ -68,7 +70,7 @@ def weights_of(assembly: Any, override: Mapping[str, float] | None = None) -> di
     if override:
         for k, v in override.items():
             if k not in CRITERIA:
-                raise ValueError(f"unknown cost criterion {k!r}; one of {', '.join(CRITERIA)}")
+                raise PlanningError(f"unknown cost criterion {k!r}; use one of {', '.join(CRITERIA)}")
             out[k] = float(v)
     return out
 

@@ -24,7 +24,9 @@ from typing import Any
 
 import numpy as np
 
+from highlap_mde.errors import PlanningError
 from highlap_mde.geometry.contacts import Contact, assembly_contacts, check_contacts
+from highlap_mde.model.resource import location
 from highlap_mde.planning import costs as cost_model
 from highlap_mde.planning.cutsets import Enumeration, enumerate_nodes
 from highlap_mde.planning.lds import DepartSpace, depart_space
@@ -461,6 +463,14 @@ def run_planner(assembly: Any, options: PlanOptions | None = None) -> PlanResult
     if options.check_contacts and not options.connectivity_only:
         warnings = check_contacts(ctx.contacts)
     ctx.timings["contacts"] = time.perf_counter() - t0
+    if not ctx.graph.connected(ctx.graph.full):
+        groups = [ctx.graph.label(g) for g in ctx.graph.components(ctx.graph.full)]
+        file, line, path = location(assembly)
+        raise PlanningError(
+            f"the physical contacts leave the components in {len(groups)} unconnected groups: "
+            + "; ".join(f"{{{g}}}" for g in groups)
+            + ": the planner joins connected halves only; add relations with SSRs (or contacts) that join them",
+            file, line, path)
     if not options.connectivity_only:
         ctx.geometry()
     progress = options.progress if len(ctx.components) > 12 else None
