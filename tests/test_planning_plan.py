@@ -370,3 +370,12 @@ def test_written_contacts_plan_the_same(motor, tmp_path, capsys):
     g2 = plan(ModelSet().load(tmp_path / "motor.assembly.xmi"))
     assert [h.arcCost for h in g1.hyperarcs] == [h.arcCost for h in g2.hyperarcs]
     assert [n.stability for n in g1.nodes] == [n.stability for n in g2.nodes]
+
+
+def test_write_contacts_never_overwrites_the_input(tmp_path, capsys):
+    model = tmp_path / "motor.assembly.xmi"
+    shutil.copy(MOTOR, model)
+    before = model.read_bytes()
+    code, _, err = run_cli(["plan", str(model), "-o", str(tmp_path), "--write-contacts"], capsys)
+    assert code == 1 and "overwrite" in err
+    assert model.read_bytes() == before

@@ -104,6 +104,9 @@ def run(args: argparse.Namespace, log: Log) -> Outcome:
     # everything is computed: now write, each file atomically
     written = []
     if args.write_contacts:
+        if (out / f"{name}.assembly.xmi").resolve() == model.resolve():
+            raise PlanningError(f"--write-contacts would overwrite the input model {model}; choose another "
+                                f"output folder with -o", str(model))
         write_contacts(assembly, result_contacts(result))
         written.append(models.save(assembly, out / f"{name}.assembly.xmi"))
     written.append(models.save(graph, out / f"{name}.andor.xmi"))
