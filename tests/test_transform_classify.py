@@ -143,3 +143,22 @@ def test_a_graph_without_plan_is_an_error(tmp_path):
 def test_rule_table_is_table_i():
     assert [r.task_type for r in RULES] == ["Screwing", "PegInHole", "PegInHoleN", "PutDown", "Alignment"]
     assert all(r.features for r in RULES)
+
+
+def test_a_subassembly_is_grasped_by_its_heaviest_part(tmp_path):
+    from test_transform_cranfield import CRANFIELD
+
+    if not CRANFIELD.is_file():
+        pytest.skip("the Cranfield example is not shipped")
+    arcs = [dict(active=["Sideplate1", "Spacer1"], passive=["Base"], lds="halfspace")]
+    _, graph = build_graph(CRANFIELD, arcs, tmp_path, save=False)
+    task = classify(graph).tasks[0]
+    assert task.type.name == "PutDown"
+    # the plate (0.8 kg) carries the spacer (22 g): the robot holds the plate, listed first in C.c_a
+    assert [c.name for c in task.active] == ["Sideplate1", "Spacer1"]
+    comps = {c.name: c for c in graph.assembly.components}
+    gripper = comps["Spacer1"].tool
+    comps["Spacer1"].tool = None  # Spacer1 without a tool changes nothing
+    assert classify(graph).tasks[0].active[0].name == "Sideplate1"
+    comps["Spacer1"].tool, comps["Sideplate1"].tool = gripper, None  # only the spacer has a tool: it is held
+    assert classify(graph).tasks[0].active[0].name == "Spacer1"

@@ -9,9 +9,10 @@ missing tool is a located :class:`TransformError`), and the type from
 becomes a task of type ``Unclassified`` with a ``note`` and a warning; it is never
 dropped. Every task keeps a trace link to its hyperarc.
 
-Which component is grasped when the active subassembly has several: the one
-that carries a tool, and of those the one whose top reaches farthest along the
-depart direction (the gripper comes from that side).
+Which component is grasped when the active subassembly has several: one that
+carries a tool; of those the heaviest (it carries the others, which rest on it),
+then the one whose top reaches farthest along the depart direction (the gripper
+comes from that side).
 """
 
 from __future__ import annotations
@@ -173,7 +174,7 @@ def grasped_component(arc: Any) -> Any | None:
     tooled = [c for c in arc.active.components if c.tool is not None]
     if not tooled:
         return None
-    return max(tooled, key=lambda c: (_top_along(c, d), -list(arc.active.components).index(c)))
+    return max(tooled, key=lambda c: (float(c.mass), _top_along(c, d), -list(arc.active.components).index(c)))
 
 
 def _screw_attached(arc: Any, assembly: Any) -> bool:
