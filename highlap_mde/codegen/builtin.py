@@ -7,7 +7,7 @@
 * ``class_diagram`` — the metamodel as PlantUML and DOT (and SVG where ``dot`` is
   installed): Fig. 4 for the current metamodel;
 * ``task_report``, ``andor_dot`` and ``highlap_text`` — the Table II report, the
-  AND/OR graph (DOT, SVG) and the Fig. 6 text of the plan, rendered by the transform
+  AND/OR graph (DOT) and the Fig. 6 text of the plan, rendered by the transform
   and planning stages' own functions (one implementation each).
 """
 
@@ -223,7 +223,10 @@ def _svg(dot_text: str) -> str | None:
 
 
 class _AndOrDot(Task):
-    """The AND/OR graph as DOT (and SVG), rendered by the planner's own function (one implementation)."""
+    """The AND/OR graph as DOT, rendered by the planner's own function (one implementation).
+
+    No SVG here: graphviz needs tens of seconds to lay out the Cranfield graph
+    (``highlap plan`` writes one; ``dot -Tsvg`` makes it from this file)."""
 
     def artefacts(self, root: Any, **context: Any) -> Any:
         from highlap_mde.planning.output import render_dot
@@ -235,16 +238,12 @@ class _AndOrDot(Task):
 
             raise CodegenError("the task program refers to no plan; decompose a planned assembly",
                                *location(root))
-        text = render_dot(graph)
-        yield Artefact(f"{context['package']}.andor.dot", text, self.generator.target)
-        svg = _svg(text)
-        if svg is not None:
-            yield Artefact(f"{context['package']}.andor.svg", svg, self.generator.target)
+        yield Artefact(f"{context['package']}.andor.dot", render_dot(graph), self.generator.target)
 
 
 class AndOrDot(_ProgramGenerator):
     target = "andor_dot"
-    description = "the AND/OR graph of the plan as DOT (and SVG with graphviz), the chosen plan highlighted"
+    description = "the AND/OR graph of the plan as DOT, the chosen plan highlighted"
     tasks = (_AndOrDot,)
 
 
