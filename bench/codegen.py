@@ -110,6 +110,7 @@ def main(argv: list[str] | None = None) -> int:
                                 "generate_s": full, "files": len(res.files), "context_s": ctx_s,
                                 "render_jinja_s": jinja_s, "render_baseline_s": base_s,
                                 "ratio_jinja_to_baseline": jinja_s / base_s if base_s else None,
+                                "ratio_generate_to_baseline_pipeline": full / (ctx_s + base_s),
                                 "bytes_jinja": sum(map(len, texts)), "bytes_baseline": sum(map(len, btexts)),
                                 "target_s": 5.0}
     c, s = figures["cranfield"], figures["synthetic"]
@@ -118,7 +119,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"synthetic: {s['primitives']} primitives in {s['tasks']} tasks, {s['files']} files: generate "
           f"{s['generate_s']:.2f} s (target < 5 s); contexts {s['context_s']:.2f} s; render jinja "
           f"{s['render_jinja_s']:.3f} s vs string formatting {s['render_baseline_s']:.3f} s "
-          f"(ratio {s['ratio_jinja_to_baseline']:.2f})")
+          f"(ratio {s['ratio_jinja_to_baseline']:.2f}); whole generation (two targets, writes, regions, record) "
+          f"vs contexts + string formatting: ratio {s['ratio_generate_to_baseline_pipeline']:.2f}")
     Path(args.json).write_text(json.dumps(figures, indent=1, sort_keys=True) + "\n")
     print(f"wrote {args.json}")
     return 0

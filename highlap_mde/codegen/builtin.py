@@ -34,7 +34,11 @@ class _ProgramGenerator(Generator):
 
     def context(self, root: Any, source: str) -> dict[str, Any]:
         ctx = super().context(root, source)
-        ctx.update(program_context(root))
+        # the targets of one run share the program's context (it is the costly part)
+        cached = self.shared.get(("program_context", id(root)))
+        if cached is None:
+            cached = self.shared[("program_context", id(root))] = program_context(root)
+        ctx.update(cached)
         assembly = root.assembly
         ctx["tools"] = [(str(t.name), t.kind.name) for t in assembly.tools] if assembly is not None else []
         return ctx

@@ -168,10 +168,13 @@ def _imports(t: TaskContext) -> list[str]:
     text = " ".join([p.action for p in t.primitives] + [p.start or "" for p in t.primitives] +
                     [p.goal or "" for p in t.primitives] + [p.cf or "" for p in t.primitives] +
                     [p.coc_frame or "" for p in t.primitives])
+    import re
+
+    words = set(re.findall(r"(?<![\w.])[A-Za-z_]\w*", re.sub(r'"(?:[^"\\]|\\.)*"', '""', text)))
     for name in ("IDENTITY", "TCP", "TIP", "FRAME", "ChangeTool", "ComplianceFrame", "Ef", "Ep", "HybridMove",
                  "Ig", "Ip", "LocateObject", "Move", "OperateTool", "Sa", "Sf", "St", "all_of", "any_of",
                  "frame", "not_", "param"):
-        if _uses(text, name):
+        if name in words:
             used.add(name)
     if any(p.coc != "TCP" for p in t.primitives):
         used.update({p.coc for p in t.primitives if p.coc != "TCP"})
@@ -183,12 +186,6 @@ def _imports(t: TaskContext) -> list[str]:
         return (0 if n.isupper() else 1 if n[0].isupper() else 2, n)
 
     return sorted(used, key=key)
-
-
-def _uses(text: str, name: str) -> bool:
-    import re
-
-    return re.search(rf"(?<![\w.\"]){re.escape(name)}\b(?!\")", text) is not None
 
 
 def task_modules(program: Any) -> list[TaskContext]:

@@ -92,6 +92,10 @@ class Generator:
     description: str = ""
     tasks: tuple[type[Task], ...] = ()
 
+    def __init__(self, shared: dict[Any, Any] | None = None) -> None:
+        #: what the generators of one run share (computed contexts)
+        self.shared: dict[Any, Any] = shared if shared is not None else {}
+
     def folder(self, root: Any) -> str:
         """The output folder (below ``-o DIR``): the program's name by default."""
         return str(root.name)
@@ -109,10 +113,10 @@ class Generator:
         return out
 
 
-_TARGETS: dict[str, Callable[[], Generator]] = {}
+_TARGETS: dict[str, Callable[[dict[Any, Any] | None], Generator]] = {}
 
 
-def register(name: str, factory: Callable[[], Generator]) -> None:
+def register(name: str, factory: Callable[[dict[Any, Any] | None], Generator]) -> None:
     """Register a target by name (a later registration replaces an earlier one)."""
     _TARGETS[name] = factory
 
@@ -124,12 +128,13 @@ def targets() -> list[str]:
     return sorted(_TARGETS)
 
 
-def target(name: str) -> Generator:
-    """The generator of the target ``name``; a :class:`CodegenError` names the known ones."""
+def target(name: str, shared: dict[Any, Any] | None = None) -> Generator:
+    """The generator of the target ``name``; a :class:`CodegenError` names the known ones.
+    ``shared`` is what the generators of one run share."""
     known = targets()
     if name not in _TARGETS:
         raise CodegenError(f"unknown target '{name}'; the targets are: {', '.join(known)}")
-    return _TARGETS[name]()
+    return _TARGETS[name](shared)
 
 
 @dataclass

@@ -45,8 +45,9 @@ def generate(program: Any, output: str | os.PathLike[str], names: list[str] | tu
     if unknown:
         raise CodegenError(f"unknown target(s) {', '.join(unknown)}; the targets are: {', '.join(targets())}")
     by_folder: dict[str, tuple[list[Artefact], list[str]]] = {}
+    shared: dict[Any, Any] = {}
     for name in dict.fromkeys(chosen):
-        gen = target(name)
+        gen = target(name, shared)
         folder = gen.folder(program)
         arts, run = by_folder.setdefault(folder, ([], []))
         arts.extend(gen.artefacts(program, source))
