@@ -54,8 +54,10 @@ def test_committed_output_does_not_drift(name: str, tmp_path: Path) -> None:
     out = regenerate(name, tmp_path)
     for folder in (name, "metamodel"):
         fresh, committed = _tree(out / folder), _tree(GENERATED / folder)
-        for svg in [k for k in fresh if k.endswith(".svg")]:
-            if svg in committed and _svg_version(fresh[svg]) != _svg_version(committed[svg]):
+        for svg in [k for k in committed if k.endswith(".svg")]:
+            if svg not in fresh and shutil.which("dot") is None:
+                del committed[svg]  # no graphviz here: the DOT is compared, the SVG cannot be made
+            elif svg in fresh and _svg_version(fresh[svg]) != _svg_version(committed[svg]):
                 del fresh[svg], committed[svg]  # another graphviz lays out differently: compare the DOT only
         assert sorted(fresh) == sorted(committed), f"generated/{folder}: the file set differs; regenerate"
         drifted = [k for k in fresh if fresh[k] != committed[k]]
