@@ -161,3 +161,16 @@ def test_targets_are_registered_in_a_fresh_process() -> None:
                          capture_output=True, text=True)
     targets = json.loads(run.stdout)["targets"]
     assert {"python_controller", "validation_tests", "class_diagram", "task_report"} <= set(targets)
+
+
+def test_class_diagram_shows_every_class_of_the_current_metamodel(tmp_path: Path) -> None:
+    from highlap_mde.model.metamodel import metamodel
+
+    generate(build_program(), tmp_path, ["class_diagram"])
+    puml = (tmp_path / "metamodel" / "metamodel.puml").read_text()
+    for pkg in metamodel().packages():
+        for c in pkg.epackage.eClassifiers:
+            kind = "enum" if c.eClass.name == "EEnum" else "class"
+            assert f"{kind} {pkg.name}.{c.name}" in puml, f"{pkg.name}.{c.name} missing"
+            for f in getattr(c, "eStructuralFeatures", []):
+                assert f.name in puml
