@@ -174,3 +174,15 @@ def test_class_diagram_shows_every_class_of_the_current_metamodel(tmp_path: Path
             assert f"{kind} {pkg.name}.{c.name}" in puml, f"{pkg.name}.{c.name} missing"
             for f in getattr(c, "eStructuralFeatures", []):
                 assert f.name in puml
+
+
+def test_a_refusal_in_one_folder_writes_nothing_in_another(demo: Path) -> None:
+    from highlap_mde.errors import CodegenError
+
+    generate(demo / "demo.tasks.xmi", demo / "out", ["python_controller", "class_diagram"])
+    puml = demo / "out" / "metamodel" / "metamodel.puml"
+    puml.write_text(puml.read_text() + "' mine\n")
+    save_program(demo, epsilon=7.0)
+    with pytest.raises(CodegenError, match="edited by hand"):
+        generate(demo / "demo.tasks.xmi", demo / "out", ["python_controller", "class_diagram"])
+    assert '"epsilon": 2.0' in (demo / "out" / "demo" / "t01_rt_1.py").read_text()

@@ -40,6 +40,8 @@ __all__ = [
     "targets",
     "target",
     "write_artefacts",
+    "plan_writes",
+    "WritePlan",
 ]
 
 MANIFEST = ".highlap-generated.json"
@@ -173,11 +175,50 @@ def _manifest_text(entries: dict[str, dict[str, str]]) -> str:
     return json.dumps(doc, indent=1, sort_keys=True) + "\n"
 
 
+@dataclass
+class WritePlan:
+    """What :func:`plan_writes` decided for one folder; :meth:`apply` carries it out."""
+
+    folder: Path
+    result: GenerationResult
+    writes: list[tuple[Path, str]]
+    orphan_writes: dict[Path, str]
+    removals: list[Path]
+    manifest: str
+
+    def apply(self) -> GenerationResult:
+        result = self.result
+        for path, text in self.writes:
+            write_atomic(path, text.encode("utf-8"))
+            result.written.append(str(path))
+        for opath, text in sorted(self.orphan_writes.items()):
+            write_atomic(opath, text.encode("utf-8"))
+            result.orphaned.append(str(opath))
+        for path in self.removals:
+            os.unlink(path)
+            result.removed.append(str(path))
+            parent = path.parent
+            while parent != self.folder and parent.is_dir() and not any(parent.iterdir()):
+                parent.rmdir()
+                parent = parent.parent
+        mpath = self.folder / MANIFEST
+        if not mpath.exists() or mpath.read_text(encoding="utf-8") != self.manifest:
+            write_atomic(mpath, self.manifest.encode("utf-8"))
+        return result
+
+
 def write_artefacts(folder: Path, artefacts: list[Artefact], targets_run: Iterable[str],
                     force: bool = False) -> GenerationResult:
     """Write ``artefacts`` into ``folder``: unchanged files untouched, user-code
     regions kept (orphans to ``<file>.orphaned``), files of ``targets_run`` that are
     no longer produced removed. Nothing is written when any file is refused."""
+    return plan_writes(folder, artefacts, targets_run, force).apply()
+
+
+def plan_writes(folder: Path, artefacts: list[Artefact], targets_run: Iterable[str],
+                force: bool = False) -> WritePlan:
+    """Decide every write, merge and removal of :func:`write_artefacts` without
+    touching the folder; a refused file raises :class:`CodegenError` here."""
     result = GenerationResult()
     manifest = _read_manifest(folder)
     run = set(targets_run)
@@ -253,22 +294,4 @@ def write_artefacts(folder: Path, artefacts: list[Artefact], targets_run: Iterab
             removals.append(path)
     if problems:
         raise CodegenError(f"{len(problems)} file(s) refused", problems[0].file, 1, diagnostics=problems)
-
-    for path, text in writes:
-        write_atomic(path, text.encode("utf-8"))
-        result.written.append(str(path))
-    for opath, text in sorted(orphan_writes.items()):
-        write_atomic(opath, text.encode("utf-8"))
-        result.orphaned.append(str(opath))
-    for path in removals:
-        os.unlink(path)
-        result.removed.append(str(path))
-        parent = path.parent
-        while parent != folder and parent.is_dir() and not any(parent.iterdir()):
-            parent.rmdir()
-            parent = parent.parent
-    mtext = _manifest_text(new_manifest)
-    mpath = folder / MANIFEST
-    if not mpath.exists() or mpath.read_text(encoding="utf-8") != mtext:
-        write_atomic(mpath, mtext.encode("utf-8"))
-    return result
+    return WritePlan(folder, result, writes, orphan_writes, removals, _manifest_text(new_manifest))

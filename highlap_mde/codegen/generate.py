@@ -6,7 +6,7 @@ import os
 from pathlib import Path
 from typing import Any
 
-from highlap_mde.codegen.engine import Artefact, GenerationResult, target, targets, write_artefacts
+from highlap_mde.codegen.engine import Artefact, GenerationResult, plan_writes, target, targets
 from highlap_mde.errors import CodegenError
 
 __all__ = ["generate", "load_program"]
@@ -52,7 +52,10 @@ def generate(program: Any, output: str | os.PathLike[str], names: list[str] | tu
         arts, run = by_folder.setdefault(folder, ([], []))
         arts.extend(gen.artefacts(program, source))
         run.append(name)
+    # every folder is checked before the first file is written: a refusal leaves all as they were
+    plans = [plan_writes(Path(output) / folder, arts, run, force=force)
+             for folder, (arts, run) in sorted(by_folder.items())]
     result = GenerationResult()
-    for folder, (arts, run) in sorted(by_folder.items()):
-        result.merge(write_artefacts(Path(output) / folder, arts, run, force=force))
+    for p in plans:
+        result.merge(p.apply())
     return result
