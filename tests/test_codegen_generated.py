@@ -71,6 +71,22 @@ def test_committed_output_is_ruff_clean() -> None:
     assert run.returncode == 0, run.stdout + run.stderr
 
 
+@pytest.mark.skipif(not GENERATED.is_dir(), reason="generated/ is not committed yet")
+@pytest.mark.parametrize("name", EXAMPLES)
+def test_committed_controllers_import_only_the_runtime_and_the_standard_library(name: str) -> None:
+    import ast
+
+    modules = sorted((GENERATED / name).glob("*.py"))
+    assert any(m.name == "controller.py" for m in modules)
+    for module in modules:
+        for node in ast.walk(ast.parse(module.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ImportFrom) and node.level == 0:
+                assert node.module == "highlap_mde.runtime" or node.module in sys.stdlib_module_names, \
+                    f"{module.name} imports {node.module}"
+            elif isinstance(node, ast.Import):
+                assert all(a.name.split(".")[0] in sys.stdlib_module_names for a in node.names), module.name
+
+
 if __name__ == "__main__":  # refresh the committed output: python tests/test_codegen_generated.py
     import tempfile
 
