@@ -170,11 +170,19 @@ def write_atomic(target: Path, data: bytes) -> None:
     try:
         with os.fdopen(fd, "wb") as out:
             out.write(data)
+        # mkstemp creates 0600; give the file the permissions a plain open() would
+        os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, target)
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 # --------------------------------------------------------------------------- reading
@@ -242,10 +250,22 @@ def model_path(obj: EObject) -> str:
 
 def location(obj: EObject) -> tuple[str, int, str]:
     """(file, line, model path) of a loaded element; line 0 when unknown."""
+    if isinstance(obj, EProxy):
+        obj.force_resolve()
+        obj = obj._wrapped
     resource = getattr(obj, "eResource", None)
     file = getattr(resource, "highlap_file", None) or (resource.uri.plain if resource else "<memory>")
     line = 0
     lines = getattr(resource, "highlap_lines", None)
+    if lines is None and resource is not None and resource.contents:
+        # a model reached only through an href: read its lines now, once
+        try:
+            tree = etree.parse(resource.uri.plain)
+            _attach_lines(resource, tree.getroot(), resource.uri.plain)
+            file = resource.uri.plain
+            lines = resource.highlap_lines
+        except (OSError, etree.XMLSyntaxError):
+            resource.highlap_lines = lines = {}
     if lines:
         line = lines.get(id(obj), 0)
     return file, line, model_path(obj)
