@@ -10,6 +10,7 @@ from runtime_tables import FRAMES, peg_in_hole
 from highlap_mde.runtime import (
     Ef,
     Ep,
+    Frame,
     Ig,
     Ip,
     KinematicRobot,
@@ -178,3 +179,43 @@ def test_sensor_readings_addressed_as_table_ii_writes_them() -> None:
     assert read_sensor(robot, task, "S_Ef(gripper)") == 0.0
     with pytest.raises(ValueError, match="S_<kind>"):
         read_sensor(robot, task, "Ef gripper")
+
+
+def test_guarded_target_surface_stops_a_put_down() -> None:
+    from highlap_mde.runtime import OperateTool, all_of
+
+    place = FRAMES["grasp"].translated((0.2, 0.0, -0.03))
+    frames = {"init": FRAMES["init"], "grasp": FRAMES["grasp"], "place": place,
+              "place_guard": place.translated((0.0, 0.0, -0.005))}
+    prims = (
+        Primitive("to grasp", Move("grasp", FRAMES["grasp"]), ("Ep",), goal=Ep("peg") == "interrupt"),
+        Primitive("close", OperateTool(True), ("Ig",), goal=Ig("gripper") == "on"),
+        Primitive("guarded", Move("place_guard", frames["place_guard"], 0.01), ("Ef", "Ep"),
+                  start=all_of(Ep("peg") == "interrupt", Ig("gripper") == "on"),
+                  goal=any_of(Ep("peg") == "no_peg", Ef("gripper") >= param("epsilon"))),
+    )
+    task = TaskSpec("PD", "PutDown", prims, frames=frames, parameters={"epsilon": 2.0})
+    robot = KinematicRobot()
+    report = run_task(robot, task)
+    assert report.ok, report.message
+    assert report.outcomes[-1].fired == "S_Ef(gripper) ≥ epsilon"
+    # stopped at the surface through `place`, not at the guard 5 mm beyond it
+    assert robot.read().tcp.z == pytest.approx(place.z, abs=1e-9)
+
+
+def test_hybrid_move_pushes_with_the_wrench_along_a_free_axis() -> None:
+    from highlap_mde.runtime import ComplianceFrame
+
+    task = peg_in_hole()
+    robot = KinematicRobot()
+    report = run_task(robot, task)
+    assert report.ok
+    # hold a part at the bottom of the hole again, then push down along z with 15 N
+    robot.held = True
+    robot.part = robot.tcp = robot.setpoint = FRAMES["assembly"]
+    robot.hybrid_move(FRAMES["assembly"], 0.01, Frame(0.0, 0.0, 0.05), Frame(), ("tz",), (0.0, 0.0, -15.0))
+    for _ in range(200):
+        robot.step()
+    assert sum(f * f for f in robot.force) ** 0.5 == pytest.approx(15.0, rel=1e-6)
+    assert robot.tcp.z == pytest.approx(FRAMES["assembly"].z, abs=1e-9)
+    assert isinstance(ComplianceFrame("hole", None, ("tz",)), ComplianceFrame)
