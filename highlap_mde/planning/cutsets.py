@@ -57,30 +57,50 @@ def connected_cuts(graph: LiaisonGraph, node: int) -> list[tuple[int, int]]:
             comp |= frontier
         return comp
 
-    def grow(c: int, other: int, x: int) -> None:
-        # c: the connected half so far (holds t); other = node \ c; x: excluded from c.
-        # The neighbours of c inside the node all lie in `other`: scan that side.
-        nb = 0
-        scan = other & ~x
+    def neighbours_in(c2: int, k: int) -> int:
+        # the components of k adjacent to c2, scanning the smaller of the two sides
+        out_nb = 0
+        if c2.bit_count() <= k.bit_count():
+            scan = c2
+            while scan:
+                low = scan & -scan
+                out_nb |= adj[low.bit_length() - 1]
+                scan ^= low
+            return out_nb & k
+        scan = k
         while scan:
             low = scan & -scan
-            if adj[low.bit_length() - 1] & c:
-                nb |= low
+            if adj[low.bit_length() - 1] & c2:
+                out_nb |= low
             scan ^= low
+        return out_nb
+
+    def grow(c: int, other: int, x: int, nbc: int, other_connected: bool) -> None:
+        # c: the connected half so far (holds t); other = node \ c; x: excluded from c;
+        # nbc: the neighbours of c (all in other); other_connected: whether other is.
+        nb = nbc & ~x
         excluded = x
         while nb:
             v = nb & -nb
             nb ^= v
             rest = other & ~v
             if rest:
-                if excluded:
+                vi = v.bit_length() - 1
+                touching = adj[vi] & rest
+                if other_connected and not touching & (touching - 1):
+                    # v was a leaf of the connected other half: the rest stays connected,
+                    # no search needed (x lies in it, as x is in other and not v)
+                    c2 = c | v
+                    out.append((c2, rest))
+                    grow(c2, rest, excluded, (nbc | adj[vi]) & rest, True)
+                elif excluded:
                     # the excluded components must stay together in the other half: only
                     # the component of rest that holds them can be that half
                     k = reach(excluded & -excluded, rest)
                     if not excluded & ~k:
                         c2 = node & ~k
                         out.append((c2, k))
-                        grow(c2, k, excluded)
+                        grow(c2, k, excluded, neighbours_in(c2, k), True)
                 else:
                     left = rest
                     while left:
@@ -88,12 +108,14 @@ def connected_cuts(graph: LiaisonGraph, node: int) -> list[tuple[int, int]]:
                         left &= ~k
                         c2 = node & ~k
                         out.append((c2, k))
-                        grow(c2, k, excluded)
+                        grow(c2, k, excluded, neighbours_in(c2, k), True)
             excluded |= v
 
-    if graph.connected(node & ~t):
-        out.append((t, node & ~t))
-    grow(t, node & ~t, 0)
+    first = node & ~t
+    connected = graph.connected(first)
+    if connected:
+        out.append((t, first))
+    grow(t, first, 0, adj[t.bit_length() - 1] & node, connected)
     return out
 
 
