@@ -1,39 +1,92 @@
-"""``highlap run``: every stage on one assembly model (the main job)."""
+"""``highlap run``: every stage on one assembly model (the main job).
+
+validate -> plan -> classify + decompose -> generate, each stage reading the file
+the previous one saved (so a user can restart from any of them), all into one
+output folder::
+
+    highlap-out/<name>/<name>.andor.xmi, .plan.txt, .andor.dot, .andor.svg   plan
+    highlap-out/<name>/<name>.tasks.xmi, .tasks.md, .tasks.html             decompose
+    highlap-out/<name>/generated/<name>/                                    generate
+"""
 
 from __future__ import annotations
 
 import argparse
+import time
+from pathlib import Path
+from typing import Any
 
 from highlap_mde.cli import Log, Outcome
-from highlap_mde.model.validation import has_errors, validate
 
 NAME = "run"
-HELP = ("run all stages on an assembly model: validate, plan, classify, decompose, generate, simulate; "
-        "stages not built yet are reported and skipped")
+HELP = ("run all stages on an assembly model: validate, plan, classify, decompose, generate "
+        "(simulation is not built yet); outputs into -o DIR (default ./highlap-out/<name>/)")
 
-LATER_STAGES = ("plan", "classify", "decompose", "generate", "simulate")
+NOT_BUILT = ("simulate",)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("model", metavar="MODEL", help="the assembly model (*.assembly.xmi)")
-    parser.add_argument("-o", "--output", metavar="DIR", help="the output folder")
+    parser.add_argument("-o", "--output", metavar="DIR",
+                        help="the output folder (default: ./highlap-out/<name>/)")
+    parser.add_argument("--force", action="store_true",
+                        help="let generate overwrite generated files that were edited by hand")
+
+
+def _stage(module: Any, log: Log, **values: Any) -> Outcome:
+    parser = argparse.ArgumentParser(prog=f"highlap {module.NAME}")
+    module.add_arguments(parser)
+    defaults = vars(parser.parse_args([values.pop("model")]))
+    defaults.update(json=True, debug=False, **values)
+    return module.run(argparse.Namespace(**defaults), log)  # type: ignore[no-any-return]
 
 
 def run(args: argparse.Namespace, log: Log) -> Outcome:
-    stages: list[dict[str, object]] = []
-    log(f"validate {args.model}")
-    diagnostics = validate(args.model)
-    ok = not has_errors(diagnostics)
-    stages.append({"stage": "validate", "ok": ok, "diagnostics": [d.as_dict() for d in diagnostics]})
-    lines = [str(d) for d in diagnostics]
-    if not ok:
-        lines.append("validate: failed; later stages not run")
-        return Outcome({"ok": False, "stages": stages}, "\n".join(lines), 1)
-    lines.append(f"validate: ok ({len(diagnostics)} warning(s))")
-    for stage in LATER_STAGES:
+    from highlap_mde.commands import decompose, generate, plan
+    from highlap_mde.transform.source import model_name
+
+    name = model_name(args.model)
+    out = Path(args.output) if args.output else Path("highlap-out") / name
+    stages: list[dict[str, Any]] = []
+    lines: list[str] = []
+
+    def record(stage: str, outcome: Outcome, seconds: float, summary: str) -> None:
+        stages.append({"stage": stage, "ok": True, "seconds": round(seconds, 3), "result": outcome.document})
+        lines.append(f"{stage}: {summary} ({seconds:.2f} s)")
+
+    t = time.perf_counter()
+    log(f"plan {args.model}")
+    planned = _stage(plan, log, model=args.model, output=str(out))
+    doc = planned.document
+    record("validate+plan", planned, time.perf_counter() - t,
+           f"{doc['nodes']} nodes, {doc['hyperarcs']} hyperarcs, {doc['plans']} plans, "
+           f"best plan of {len(doc['best_plan'])} steps")
+    andor = out / f"{name}.andor.xmi"
+
+    t = time.perf_counter()
+    log(f"classify and decompose {andor}")
+    decomposed = _stage(decompose, log, model=str(andor), output=str(out))
+    tasks = decomposed.document["tasks"]
+    kinds = ", ".join(f"{task['name']} {task['type']}" + (f" {task['n']}" if task["n"] > 1 else "")
+                      for task in tasks)
+    record("classify+decompose", decomposed, time.perf_counter() - t,
+           f"{len(tasks)} robot tasks ({kinds}), "
+           f"{sum(len(task['primitives']) for task in tasks)} skill primitives")
+
+    t = time.perf_counter()
+    task_file = out / f"{name}.tasks.xmi"
+    log(f"generate {task_file}")
+    generated = _stage(generate, log, model=str(task_file), output=str(out / "generated"), force=args.force)
+    gdoc = generated.document
+    record("generate", generated, time.perf_counter() - t,
+           f"{len(gdoc['files'])} files into {out / 'generated'} ({gdoc['written']} written, "
+           f"{gdoc['unchanged']} unchanged, {gdoc['removed']} removed)")
+
+    for stage in NOT_BUILT:
         stages.append({"stage": stage, "ok": None, "built": False})
         lines.append(f"{stage}: not built yet, skipped")
-    return Outcome({"ok": True, "stages": stages}, "\n".join(lines), 0)
+    lines.append(f"outputs in {out}")
+    return Outcome({"ok": True, "model": args.model, "output": str(out), "stages": stages}, "\n".join(lines), 0)
 
 
 COMMAND = (NAME, HELP, add_arguments, run)
