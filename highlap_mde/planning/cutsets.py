@@ -47,6 +47,9 @@ def connected_cuts(graph: LiaisonGraph, node: int) -> list[tuple[int, int]]:
 
     def reach(seed: int, within: int) -> int:
         comp = frontier = seed
+        if not frontier & (frontier - 1):  # one vertex: its neighbours first, often none
+            frontier = adj[seed.bit_length() - 1] & within & ~comp
+            comp |= frontier
         while frontier:
             new = 0
             while frontier:
@@ -92,7 +95,8 @@ def connected_cuts(graph: LiaisonGraph, node: int) -> list[tuple[int, int]]:
                     # no search needed (x lies in it, as x is in other and not v)
                     c2 = c | v
                     out.append((c2, rest))
-                    grow(c2, rest, excluded, (nbc | adj[vi]) & rest, True)
+                    if rest & (rest - 1):  # a single component left cannot be split again
+                        grow(c2, rest, excluded, (nbc | adj[vi]) & rest, True)
                 elif excluded:
                     # the excluded components must stay together in the other half: only
                     # the component of rest that holds them can be that half
@@ -100,7 +104,15 @@ def connected_cuts(graph: LiaisonGraph, node: int) -> list[tuple[int, int]]:
                     if not excluded & ~k:
                         c2 = node & ~k
                         out.append((c2, k))
-                        grow(c2, k, excluded, neighbours_in(c2, k), True)
+                        if k & (k - 1):
+                            grow(c2, k, excluded, neighbours_in(c2, k), True)
+                    else:
+                        # if the excluded set (with v, excluded from here on) is not
+                        # connected even inside all of `other`, no later sibling can
+                        # keep it in one component: stop this level
+                        later = excluded | v
+                        if later & ~reach(later & -later, other):
+                            return
                 else:
                     left = rest
                     while left:
@@ -108,7 +120,8 @@ def connected_cuts(graph: LiaisonGraph, node: int) -> list[tuple[int, int]]:
                         left &= ~k
                         c2 = node & ~k
                         out.append((c2, k))
-                        grow(c2, k, excluded, neighbours_in(c2, k), True)
+                        if k & (k - 1):
+                            grow(c2, k, excluded, neighbours_in(c2, k), True)
             excluded |= v
 
     first = node & ~t
@@ -185,6 +198,7 @@ def enumerate_nodes(
     result = Enumeration(root=root)
     seen = {root}
     queue = [root]
+    result.nodes = queue  # grows as nodes are found
     head = 0
     while head < len(queue):
         node = queue[head]
@@ -192,6 +206,19 @@ def enumerate_nodes(
         accepted: list[Cut] = []
         found = cuts(graph, node)
         result.examined += len(found)
+        if accept is None and allowed is None:
+            accepted = [Cut(node, a, b, True) for a, b in found]
+            for a, b in found:
+                if a not in seen:
+                    seen.add(a)
+                    queue.append(a)
+                if b not in seen:
+                    seen.add(b)
+                    queue.append(b)
+            result.cuts[node] = accepted
+            if progress is not None and head % 500 == 0:
+                progress(f"planning: {head} of {len(queue)} nodes, {result.examined} cuts examined")
+            continue
         for a, b in found:
             if allowed is not None and not (allowed(a) and allowed(b)):
                 continue
@@ -206,7 +233,6 @@ def enumerate_nodes(
                 seen.add(b)
                 queue.append(b)
         result.cuts[node] = accepted
-        result.nodes = queue
         if progress is not None and head % 500 == 0:
             progress(f"planning: {head} of {len(queue)} nodes, {result.examined} cuts examined")
     return result
