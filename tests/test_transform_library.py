@@ -142,3 +142,16 @@ def test_a_copy_of_the_library_loads(tmp_path):
     shutil.copy(default_library_path(), tmp_path / "lib.xmi")
     lib = load_library(tmp_path / "lib.xmi")
     assert len(template_for(lib, "PegInHole").primitives) == 11
+
+
+def test_a_condition_reading_an_unlisted_sensor_is_a_located_error(tmp_path):
+    target = tmp_path / "lib.xmi"
+    tree = etree.parse(str(default_library_path()))
+    prim = tree.getroot().find("templates").find("primitives")  # Table II row 1: sensors Ip Ig St Sa Sf
+    prim.set("sensors", "Ig St Sa Sf")
+    tree.write(str(target), xml_declaration=True, encoding="UTF-8")
+    with pytest.raises(TransformError) as info:
+        load_library(target)
+    err = info.value
+    assert "reads the sensor(s) Ip in its conditions but does not list them" in err.message
+    assert err.line == prim.sourceline

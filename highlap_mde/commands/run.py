@@ -38,7 +38,8 @@ def _stage(module: Any, log: Log, **values: Any) -> Outcome:
     module.add_arguments(parser)
     defaults = vars(parser.parse_args([values.pop("model")]))
     defaults.update(json=True, debug=False, **values)
-    return module.run(argparse.Namespace(**defaults), log)  # type: ignore[no-any-return]
+    outcome: Outcome = module.run(argparse.Namespace(**defaults), log)
+    return outcome
 
 
 def run(args: argparse.Namespace, log: Log) -> Outcome:

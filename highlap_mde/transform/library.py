@@ -56,6 +56,16 @@ def load_library(path: str | os.PathLike[str] | None = None, models: ModelSet | 
                         file, line, "error",
                         f"primitive '{prim.label}' uses a sensor that is not one of the library's sensors", mpath))
                     break
+            listed = set(id(s) for s in prim.sensors)
+            unlisted = sorted({c.sensor.name for cond in (prim.start, prim.goal) for c in comparisons(cond)
+                               if c.sensor is not None and id(c.sensor) not in listed})
+            if unlisted:
+                # the S column of Table II lists every sensor a primitive's conditions read
+                file, line, mpath = location(prim)
+                diagnostics.append(Diagnostic(
+                    file, line, "error",
+                    f"primitive '{prim.label}' reads the sensor(s) {', '.join(unlisted)} in its conditions but "
+                    f"does not list them in its sensors; add them", mpath))
     if diagnostics:
         first = diagnostics[0]
         raise TransformError(first.message, first.file, first.line, first.path, diagnostics=diagnostics)
