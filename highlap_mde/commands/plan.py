@@ -16,6 +16,10 @@ NAME = "plan"
 HELP = "plan every feasible assembly sequence of an assembly model into an AND/OR graph and pick the best plan (section III)"
 
 DEFAULT_OUTPUT = Path("highlap-out")
+#: larger AND/OR graphs get a DOT file but no SVG (Graphviz's layout time explodes)
+SVG_MAX_HYPERARCS = 2000
+#: seconds Graphviz may take for the SVG
+SVG_TIMEOUT = 120
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -30,7 +34,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="override a cost weight (stability, separability, parallelism, directionality, "
                              "reorientations); repeatable; default: the model's CostWeights, else 1")
     parser.add_argument("--connectivity-only", action="store_true",
-                        help="no geometry and no stability: every connected cut is a hyperarc")
+                        help="no geometry and no stability: every connected cut is a hyperarc (for counting; "
+                             "stabilities are then not analysed and not set)")
     parser.add_argument("--write-contacts", action="store_true",
                         help="also write the assembly with the derived physical contacts (derived=true) as "
                              "<name>.assembly.xmi into the output folder, for viewing in Eclipse; the AND/OR "
@@ -117,13 +122,21 @@ def run(args: argparse.Namespace, log: Log) -> Outcome:
     write_atomic(out / f"{name}.andor.dot", dot.encode())
     written.append(out / f"{name}.andor.dot")
     svg_note = ""
-    if shutil.which("dot"):
-        proc = subprocess.run(["dot", "-Tsvg"], input=dot.encode(), capture_output=True, check=False)
-        if proc.returncode == 0:
-            write_atomic(out / f"{name}.andor.svg", proc.stdout)
-            written.append(out / f"{name}.andor.svg")
+    if len(graph.hyperarcs) > SVG_MAX_HYPERARCS:
+        svg_note = (f"the AND/OR graph has {len(graph.hyperarcs)} hyperarcs, more than Graphviz lays out in "
+                    f"reasonable time ({SVG_MAX_HYPERARCS}): no SVG; render {name}.andor.dot yourself if needed")
+    elif shutil.which("dot"):
+        try:
+            proc = subprocess.run(["dot", "-Tsvg"], input=dot.encode(), capture_output=True, check=False,
+                                  timeout=SVG_TIMEOUT)
+        except subprocess.TimeoutExpired:
+            svg_note = f"dot took longer than {SVG_TIMEOUT} s: no SVG"
         else:
-            svg_note = f"dot failed: {proc.stderr.decode(errors='replace').strip()}"
+            if proc.returncode == 0:
+                write_atomic(out / f"{name}.andor.svg", proc.stdout)
+                written.append(out / f"{name}.andor.svg")
+            else:
+                svg_note = f"dot failed: {proc.stderr.decode(errors='replace').strip()}"
     else:
         svg_note = "Graphviz 'dot' is not installed: no SVG"
     best = graph.plans[0]
@@ -137,7 +150,7 @@ def run(args: argparse.Namespace, log: Log) -> Outcome:
             "ssr": [_ssr(s) for s in h.ssrs],
             "lds": h.localDepartSpace.name,
             "depart": [float(x) for x in h.departDirection],
-            "stability": h.stability.name if h.stability is not None else None,
+            "stability": None if args.connectivity_only or h.stability is None else h.stability.name,
             "node_cost": float(h.parent.nodeCost),
             "arc_cost": float(h.arcCost),
         })
