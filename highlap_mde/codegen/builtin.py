@@ -13,12 +13,11 @@
 
 from __future__ import annotations
 
-import shutil
-import subprocess
 from typing import Any
 
 from highlap_mde.codegen.context import TaskContext, package_name, program_context
 from highlap_mde.codegen.engine import Artefact, Generator, Task, register
+from highlap_mde.codegen.graphviz import render_svg
 
 __all__ = ["PythonController", "ValidationTests", "ClassDiagram", "DEFAULT_TARGETS", "PLAN_TARGETS"]
 
@@ -220,10 +219,8 @@ def _graph_of(program: Any) -> Any:
 
 
 def _svg(dot_text: str) -> str | None:
-    dot = shutil.which("dot")
-    if not dot:
-        return None
-    return subprocess.run([dot, "-Tsvg"], input=dot_text, capture_output=True, text=True, check=True).stdout
+    svg, _ = render_svg(dot_text)
+    return svg.decode() if svg is not None else None
 
 
 class _AndOrDot(Task):

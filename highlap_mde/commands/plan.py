@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import shutil
-import subprocess
 import time
 from pathlib import Path
 from typing import Any
@@ -79,6 +77,7 @@ def _names(node: Any) -> list[str]:
 
 
 def run(args: argparse.Namespace, log: Log) -> Outcome:
+    from highlap_mde.codegen.graphviz import render_svg
     from highlap_mde.geometry.contacts import write_contacts
     from highlap_mde.model.resource import ModelSet, write_atomic
     from highlap_mde.model.validation import has_errors, validate
@@ -125,20 +124,11 @@ def run(args: argparse.Namespace, log: Log) -> Outcome:
     if len(graph.hyperarcs) > SVG_MAX_HYPERARCS:
         svg_note = (f"the AND/OR graph has {len(graph.hyperarcs)} hyperarcs, more than Graphviz lays out in "
                     f"reasonable time ({SVG_MAX_HYPERARCS}): no SVG; render {name}.andor.dot yourself if needed")
-    elif shutil.which("dot"):
-        try:
-            proc = subprocess.run(["dot", "-Tsvg"], input=dot.encode(), capture_output=True, check=False,
-                                  timeout=SVG_TIMEOUT)
-        except subprocess.TimeoutExpired:
-            svg_note = f"dot took longer than {SVG_TIMEOUT} s: no SVG"
-        else:
-            if proc.returncode == 0:
-                write_atomic(out / f"{name}.andor.svg", proc.stdout)
-                written.append(out / f"{name}.andor.svg")
-            else:
-                svg_note = f"dot failed: {proc.stderr.decode(errors='replace').strip()}"
     else:
-        svg_note = "Graphviz 'dot' is not installed: no SVG"
+        svg, svg_note = render_svg(dot, fast=True, timeout=SVG_TIMEOUT)
+        if svg is not None:
+            write_atomic(out / f"{name}.andor.svg", svg)
+            written.append(out / f"{name}.andor.svg")
     best = graph.plans[0]
     best_plan = []
     for h in best.hyperarcs:
