@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from highlap_mde.cli import Log, Outcome
+from highlap_mde.commands._common import model_name
 from highlap_mde.errors import Diagnostic
 from highlap_mde.model.resource import ModelSet
 
@@ -35,7 +36,7 @@ def tuple_text(doc: dict[str, object]) -> str:
 def run(args: argparse.Namespace, log: Log) -> Outcome:
     from highlap_mde.transform.classify import classify
     from highlap_mde.transform.report import program_document
-    from highlap_mde.transform.source import load_plan, model_name
+    from highlap_mde.transform.source import load_plan
 
     models = ModelSet()
     graph, _ = load_plan(args.model, models, log)

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 from highlap_mde.cli import Log, Outcome
+from highlap_mde.commands._common import model_name, output_dir
 from highlap_mde.errors import Diagnostic
 from highlap_mde.model.resource import ModelSet, write_atomic
 
@@ -28,7 +28,7 @@ def run(args: argparse.Namespace, log: Log) -> Outcome:
     from highlap_mde.transform.decompose import decompose
     from highlap_mde.transform.library import load_library
     from highlap_mde.transform.report import program_document, render_report
-    from highlap_mde.transform.source import default_output_dir, load_plan, model_name
+    from highlap_mde.transform.source import load_plan
 
     models = ModelSet()
     library = load_library(args.library, models)
@@ -39,7 +39,7 @@ def run(args: argparse.Namespace, log: Log) -> Outcome:
     for d in diagnostics:
         log(str(d))
     name = model_name(args.model)
-    out = Path(args.output) if args.output else default_output_dir(args.model)
+    out = output_dir(args.model, args.output)
     # everything is computed before the first file is written: a failure leaves no partial output
     reports = {f"{name}.tasks.md": render_report(program, "md"), f"{name}.tasks.html": render_report(program, "html")}
     files = [out / f"{name}.andor.xmi", out / f"{name}.tasks.xmi"]

@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from highlap_mde.cli import Log, Outcome
+from highlap_mde.commands._common import model_name, output_dir
 from highlap_mde.errors import PlanningError, ValidationError
 
 NAME = "plan"
@@ -38,14 +39,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="also write the assembly with the derived physical contacts (derived=true) as "
                              "<name>.assembly.xmi into the output folder, for viewing in Eclipse; the AND/OR "
                              "graph then refers to that copy")
-
-
-def _model_name(path: Path) -> str:
-    name = path.name
-    for suffix in (".assembly.xmi", ".xmi"):
-        if name.endswith(suffix):
-            return name[: -len(suffix)]
-    return path.stem
 
 
 def _weights(items: list[str]) -> dict[str, float]:
@@ -94,8 +87,8 @@ def run(args: argparse.Namespace, log: Log) -> Outcome:
         raise ValidationError(f"{model}: {len(errors)} error(s); nothing was written", str(model),
                               errors[0].line, diagnostics=diagnostics)
     assembly = models.load(model, expected="assembly.Assembly")
-    name = _model_name(model)
-    out = Path(args.output) if args.output else DEFAULT_OUTPUT / name
+    name = model_name(model)
+    out = output_dir(model, args.output)
     t0 = time.perf_counter()
     options = PlanOptions(connectivity_only=args.connectivity_only, weights=weights or None, k_best=args.k_best,
                           progress=log)

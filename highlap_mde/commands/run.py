@@ -13,10 +13,10 @@ from __future__ import annotations
 
 import argparse
 import time
-from pathlib import Path
 from typing import Any
 
 from highlap_mde.cli import Log, Outcome
+from highlap_mde.commands._common import model_name, output_dir
 
 NAME = "run"
 HELP = ("run all stages on an assembly model: validate, plan, classify, decompose, generate "
@@ -44,10 +44,9 @@ def _stage(module: Any, log: Log, **values: Any) -> Outcome:
 
 def run(args: argparse.Namespace, log: Log) -> Outcome:
     from highlap_mde.commands import decompose, generate, plan
-    from highlap_mde.transform.source import model_name
 
     name = model_name(args.model)
-    out = Path(args.output) if args.output else Path("highlap-out") / name
+    out = output_dir(args.model, args.output)
     stages: list[dict[str, Any]] = []
     lines: list[str] = []
 

@@ -12,24 +12,7 @@ from typing import Any
 from highlap_mde.errors import TransformError, ValidationError
 from highlap_mde.model.resource import ModelSet, location
 
-__all__ = ["load_plan", "model_name", "default_output_dir"]
-
-_SUFFIXES = (".assembly.xmi", ".andor.xmi", ".tasks.xmi", ".xmi")
-
-
-def model_name(path: str | os.PathLike[str]) -> str:
-    """``examples/cranfield/cranfield.assembly.xmi`` -> ``cranfield``."""
-    name = Path(path).name
-    for suffix in _SUFFIXES:
-        if name.endswith(suffix):
-            return name[: -len(suffix)]
-    return Path(path).stem
-
-
-def default_output_dir(path: str | os.PathLike[str]) -> Path:
-    """``./highlap-out/<name>/``."""
-    return Path("highlap-out") / model_name(path)
-
+__all__ = ["load_plan"]
 
 def load_plan(path: str | os.PathLike[str], models: ModelSet,
               log: Callable[[str], None] = lambda _m: None) -> tuple[Any, bool]:
