@@ -18,7 +18,11 @@ from typing import Any
 from highlap_mde import __version__
 from highlap_mde.errors import Diagnostic, HighlapError
 
-__all__ = ["main", "Outcome", "COMMANDS"]
+__all__ = ["main", "Outcome", "COMMANDS", "UsageError"]
+
+
+class UsageError(Exception):
+    """Bad usage found after parsing (e.g. an unknown target name): exit 2, like argparse."""
 
 
 @dataclass
@@ -94,6 +98,16 @@ def main(argv: Sequence[str] | None = None) -> int:
             "\n".join(str(d) for d in diagnostics),
             1,
         )
+    except UsageError as exc:
+        message = str(exc)
+        outcome = Outcome({"ok": False, "error": message, "diagnostics": []},
+                          f"highlap {args.command}: error: {message}", 2)
+    except OSError as exc:  # a file the user named cannot be read or written: say which, no traceback
+        where = exc.filename or "<input>"
+        message = f"cannot use '{where}': {exc.strerror or exc}"
+        diagnostic = Diagnostic(str(where), 0, "error", message + "; check the path and its permissions")
+        outcome = Outcome({"ok": False, "error": message, "diagnostics": [diagnostic.as_dict()]},
+                          str(diagnostic), 1)
     except KeyboardInterrupt:
         print("highlap: interrupted", file=sys.stderr)
         return 1

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from highlap_mde.cli import Log, Outcome
+from highlap_mde.cli import Log, Outcome, UsageError
 
 NAME = "generate"
 HELP = "generate Python controllers and validation tests from a task model"
@@ -16,8 +16,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("-o", "--output", metavar="DIR", default="generated",
                         help="the folder that receives <program>/ (default: generated)")
     parser.add_argument("--target", dest="targets", metavar="NAME", action="append",
-                        help="a target to generate (repeatable; default: python_controller and "
-                             "validation_tests); see --list-targets")
+                        help="a target to generate (repeatable; default: python_controller, validation_tests, "
+                             "task_report, andor_dot, highlap_text); see --list-targets")
     parser.add_argument("--list-targets", action="store_true", help="list the targets and exit")
     parser.add_argument("--force", action="store_true",
                         help="overwrite files whose generated part was edited by hand")
@@ -31,9 +31,10 @@ def run(args: argparse.Namespace, log: Log) -> Outcome:
         lines = [f"{n}: {target(n).description}" for n in names]
         return Outcome({"targets": names}, "\n".join(lines), 0)
     if not args.model:
-        from highlap_mde.errors import CodegenError
-
-        raise CodegenError("name the task model to generate from: highlap generate TASKS [-o DIR]")
+        raise UsageError("name the task model to generate from: highlap generate TASKS [-o DIR]")
+    unknown = [t for t in args.targets or () if t not in targets()]
+    if unknown:
+        raise UsageError(f"unknown target(s) {', '.join(unknown)}; the targets are: {', '.join(targets())}")
     log(f"highlap generate: {args.model} -> {args.output}")
     result = generate(Path(args.model), Path(args.output), args.targets, force=args.force)
     doc = result.as_dict()

@@ -8,7 +8,7 @@ from highlap_mde.cli import Log, Outcome
 from highlap_mde.commands._common import not_built
 
 NAME = "simulate"
-HELP = "run generated controllers on the pybullet workcell with a wrist force/torque sensor"
+HELP = "(not built yet) run generated controllers on the pybullet workcell with a wrist force/torque sensor"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
