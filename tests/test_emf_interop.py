@@ -555,7 +555,7 @@ def test_shipped_models_carry_relative_schema_locations() -> None:
 @pytest.mark.slow
 def test_stage_outputs_round_trip_through_emf(emf: EmfTool, tmp_path: Path,
                                               capsys: pytest.CaptureFixture[str]) -> None:
-    """The AND/OR graph and the task program the stages write for Cranfield."""
+    """The AND/OR graph, the skill library copy and the decomposed task program the stages write for Cranfield."""
     from highlap_mde.cli import main
 
     example = REPO / "examples" / "cranfield"
@@ -565,7 +565,7 @@ def test_stage_outputs_round_trip_through_emf(emf: EmfTool, tmp_path: Path,
     shutil.copytree(example, base / "cranfield")
     out = base / "out"
     steps = [["plan", "-o", str(out), str(base / "cranfield" / "cranfield.assembly.xmi")],
-             ["classify", "-o", str(out), str(out / "cranfield.andor.xmi")]]
+             ["decompose", "-o", str(out), str(out / "cranfield.andor.xmi")]]
     for argv in steps:
         code = main(argv)
         captured = capsys.readouterr()
@@ -573,7 +573,7 @@ def test_stage_outputs_round_trip_through_emf(emf: EmfTool, tmp_path: Path,
             pytest.skip(f"highlap {argv[0]} is not built yet")
         assert code == 0, f"highlap {' '.join(argv)} failed:\n{captured.out}\n{captured.err}"
     files = sorted(out.glob("*.xmi"))
-    assert files, f"the stages wrote no model into {out}"
+    assert {f.name for f in files} == {"cranfield.andor.xmi", "cranfield.tasks.xmi", "skill_library.xmi"}
     for f in files:
         assert_schema_locations(f)
     result = emf.run(files, base=base, out=tmp_path / "emf")

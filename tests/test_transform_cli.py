@@ -50,11 +50,15 @@ def test_decompose_writes_the_models_and_the_report(plan_file, tmp_path, capsys)
         "goal": "S_Ep(peg) = no_peg ∨ S_Ip(peg_tip) = in_hole", "coc": "Tip", "cf": ["tx", "ty", "rx", "ry"]}
     assert task["primitives"][2]["action"] == "OperateTool" and task["primitives"][2]["target"] == "on"
     names = sorted(p.name for p in out_dir.iterdir())
-    assert names == ["blind_hole.andor.xmi", "blind_hole.tasks.html", "blind_hole.tasks.md", "blind_hole.tasks.xmi"]
-    assert doc["files"] == [str(out_dir / n) for n in ("blind_hole.andor.xmi", "blind_hole.tasks.xmi",
-                                                       "blind_hole.tasks.md", "blind_hole.tasks.html")]
+    assert names == ["blind_hole.andor.xmi", "blind_hole.tasks.html", "blind_hole.tasks.md", "blind_hole.tasks.xmi",
+                     "skill_library.xmi"]
+    assert doc["files"] == [str(out_dir / n) for n in ("blind_hole.andor.xmi", "skill_library.xmi",
+                                                       "blind_hole.tasks.xmi", "blind_hole.tasks.md",
+                                                       "blind_hole.tasks.html")]
     program = ModelSet().load(out_dir / "blind_hole.tasks.xmi", expected="task.TaskProgram")
     assert program.tasks[0].hyperarc.eResource.uri.plain.endswith("out/blind_hole.andor.xmi")
+    # the trace links stay inside the output folder: it does not depend on where the package lives
+    assert program.tasks[0].primitives[0].template.eResource.uri.plain.endswith("out/skill_library.xmi")
     assert "| **Inserting peg** |" in (out_dir / "blind_hole.tasks.md").read_text()
 
 

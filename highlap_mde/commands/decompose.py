@@ -10,6 +10,7 @@ from highlap_mde.errors import Diagnostic
 from highlap_mde.model.resource import ModelSet, write_atomic
 
 NAME = "decompose"
+LIBRARY_COPY = "skill_library.xmi"
 HELP = "decompose the robot tasks of a plan into skill primitives (Table II)"
 
 
@@ -18,7 +19,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="an assembly model (*.assembly.xmi: planned first) or a saved plan (*.andor.xmi)")
     parser.add_argument("-o", "--output", metavar="DIR",
                         help="the output folder (default ./highlap-out/<name>/): <name>.andor.xmi, "
-                             "<name>.tasks.xmi, <name>.tasks.md, <name>.tasks.html")
+                             "<name>.tasks.xmi, <name>.tasks.md, <name>.tasks.html and skill_library.xmi (the "
+                             "library the primitives trace to)")
     parser.add_argument("--library", metavar="FILE",
                         help="a skill library model to use instead of the shipped generators/skill_library.xmi")
 
@@ -42,9 +44,12 @@ def run(args: argparse.Namespace, log: Log) -> Outcome:
     out = output_dir(args.model, args.output)
     # everything is computed before the first file is written: a failure leaves no partial output
     reports = {f"{name}.tasks.md": render_report(program, "md"), f"{name}.tasks.html": render_report(program, "html")}
-    files = [out / f"{name}.andor.xmi", out / f"{name}.tasks.xmi"]
+    files = [out / f"{name}.andor.xmi", out / LIBRARY_COPY, out / f"{name}.tasks.xmi"]
     models.save(graph, files[0])
-    models.save(program, files[1])
+    # the primitives' trace links go to a copy beside the task model, so the folder is
+    # self-contained (not tied to where the package or the --library file is installed)
+    models.save(library, files[1])
+    models.save(program, files[2])
     for file_name, text in reports.items():
         write_atomic(out / file_name, text.encode("utf-8"))
         files.append(out / file_name)
