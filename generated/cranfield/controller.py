@@ -1,4 +1,4 @@
-"""The robot program cranfield.andor: its robot tasks in plan order.
+"""The robot program cranfield: its robot tasks in plan order.
 
 Assembly cranfield, skill library highlap_skill_library. Run on a robot with
 ``run(robot)``; ``python -m cranfield.controller`` runs it on the kinematic test robot.
@@ -26,7 +26,7 @@ from . import (
 # region user: imports
 # endregion
 
-NAME = "cranfield.andor"
+NAME = "cranfield"
 
 #: the declared sensors: name -> kind (Definition IV.1)
 SENSORS = {

@@ -1,4 +1,4 @@
-"""Robot task 1 of cranfield.andor: RT_1, PutDown.
+"""Robot task 1 of cranfield: RT_1, PutDown.
 
 RT = <PutDown, C = {active: Sideplate1; passive: Base}, LDS = halfspace, Tool = jaw_gripper_1>
 SSR: Sideplate1.Face1 AGAINST Base.Face1

@@ -1,4 +1,4 @@
-"""Robot task 2 of cranfield.andor: RT_2, PegInHole.
+"""Robot task 2 of cranfield: RT_2, PegInHole.
 
 RT = <PegInHole, C = {active: Spacer1; passive: Base, Sideplate1}, LDS = halfline, Tool = jaw_gripper_1>
 SSR: Spacer1.Shaft1 FITS Sideplate1.Hole1

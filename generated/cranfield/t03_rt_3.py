@@ -1,4 +1,4 @@
-"""Robot task 3 of cranfield.andor: RT_3, PegInHole.
+"""Robot task 3 of cranfield: RT_3, PegInHole.
 
 RT = <PegInHole, C = {active: Spacer2; passive: Base, Sideplate1, Spacer1}, LDS = halfline, Tool = jaw_gripper_1>
 SSR: Spacer2.Shaft1 FITS Sideplate1.Hole2

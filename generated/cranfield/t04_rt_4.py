@@ -1,4 +1,4 @@
-"""Robot task 4 of cranfield.andor: RT_4, PegInHole.
+"""Robot task 4 of cranfield: RT_4, PegInHole.
 
 RT = <PegInHole, C = {active: Spacer3; passive: Base, Sideplate1, Spacer1, Spacer2}, LDS = halfline, Tool = jaw_gripper_1>
 SSR: Spacer3.Shaft1 FITS Sideplate1.Hole3

@@ -1,4 +1,4 @@
-"""Robot task 5 of cranfield.andor: RT_5, PegInHole.
+"""Robot task 5 of cranfield: RT_5, PegInHole.
 
 RT = <PegInHole, C = {active: Spacer4; passive: Base, Sideplate1, Spacer1, Spacer2, Spacer3}, LDS = halfline, Tool = jaw_gripper_1>
 SSR: Spacer4.Shaft1 FITS Sideplate1.Hole4

@@ -1,4 +1,4 @@
-"""Robot task 6 of cranfield.andor: RT_6, PegInHole.
+"""Robot task 6 of cranfield: RT_6, PegInHole.
 
 RT = <PegInHole, C = {active: Axis; passive: Base, Sideplate1, Spacer1, Spacer2, Spacer3, Spacer4}, LDS = halfline, Tool = jaw_gripper_1>
 SSR: Axis.Shaft1 FITS Sideplate1.Hole5

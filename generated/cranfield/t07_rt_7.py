@@ -1,4 +1,4 @@
-"""Robot task 7 of cranfield.andor: RT_7, PegInHoleN (2 times).
+"""Robot task 7 of cranfield: RT_7, PegInHoleN (2 times).
 
 RT = <PegInHoleN, C = {active: SpacingPiece; passive: Base, Sideplate1, Spacer1, Spacer2, Spacer3, Spacer4, Axis}, LDS = halfline, Tool = jaw_gripper_1>
 SSR: Spacer1.Shaft2 FITS SpacingPiece.Hole1

@@ -1,4 +1,4 @@
-"""Robot task 8 of cranfield.andor: RT_8, PegInHole.
+"""Robot task 8 of cranfield: RT_8, PegInHole.
 
 RT = <PegInHole, C = {active: Pendulum; passive: Base, Sideplate1, Spacer1, Spacer2, Spacer3, Spacer4, Axis, SpacingPiece}, LDS = halfline, Tool = jaw_gripper_1>
 SSR: Axis.Shaft3 FITS Pendulum.Hole

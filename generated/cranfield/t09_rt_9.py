@@ -1,4 +1,4 @@
-"""Robot task 9 of cranfield.andor: RT_9, PegInHoleN (5 times).
+"""Robot task 9 of cranfield: RT_9, PegInHoleN (5 times).
 
 RT = <PegInHoleN, C = {active: Sideplate2; passive: Base, Sideplate1, Spacer1, Spacer2, Spacer3, Spacer4, Axis, SpacingPiece, Pendulum}, LDS = halfline, Tool = jaw_gripper_1>
 SSR: Spacer1.Shaft2 FITS Sideplate2.Hole1

@@ -1,3 +1,3 @@
-"""The generated robot program motor.andor (3 robot tasks); see ``controller.py``."""
+"""The generated robot program motor (3 robot tasks); see ``controller.py``."""
 # Generated from motor.tasks.xmi by highlap-mde 0.1.0 (target python_controller).
 # Do not edit outside user-code regions; regenerate with `highlap generate`.

@@ -1,4 +1,4 @@
-"""The robot program motor.andor: its robot tasks in plan order.
+"""The robot program motor: its robot tasks in plan order.
 
 Assembly motor, skill library highlap_skill_library. Run on a robot with
 ``run(robot)``; ``python -m motor.controller`` runs it on the kinematic test robot.
@@ -20,7 +20,7 @@ from . import (
 # region user: imports
 # endregion
 
-NAME = "motor.andor"
+NAME = "motor"
 
 #: the declared sensors: name -> kind (Definition IV.1)
 SENSORS = {

@@ -1,4 +1,4 @@
-"""Robot task 1 of motor.andor: RT_1, PegInHole.
+"""Robot task 1 of motor: RT_1, PegInHole.
 
 RT = <PegInHole, C = {active: crank; passive: case_right}, LDS = halfline, Tool = jaw_gripper_1>
 SSR: crank.shaft2 FITS case_right.hole2

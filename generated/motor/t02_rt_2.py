@@ -1,4 +1,4 @@
-"""Robot task 2 of motor.andor: RT_2, PegInHole.
+"""Robot task 2 of motor: RT_2, PegInHole.
 
 RT = <PegInHole, C = {active: gear; passive: case_right, crank}, LDS = halfline, Tool = jaw_gripper_1>
 SSR: crank.shaft1 FITS gear.hole1

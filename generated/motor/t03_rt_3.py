@@ -1,4 +1,4 @@
-"""Robot task 3 of motor.andor: RT_3, PegInHole.
+"""Robot task 3 of motor: RT_3, PegInHole.
 
 RT = <PegInHole, C = {active: case_left; passive: case_right, crank, gear}, LDS = halfline, Tool = jaw_gripper_1>
 SSR: crank.shaft1 FITS case_left.hole1

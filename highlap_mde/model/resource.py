@@ -203,7 +203,9 @@ def _parse_xml(file: Path, shown: str) -> Any:
         line = exc.lineno or 1
         msg = exc.msg or str(exc)
         msg = re.sub(r", line \d+, column \d+$", "", msg)
-        if line >= data.rstrip().count(b"\n") + 1:
+        if not data.lstrip().startswith(b"<"):
+            msg += " (this is not an XML file)"
+        elif line >= data.rstrip().count(b"\n") + 1:
             msg += " (at the end of the file: is it truncated?)"
         raise ValidationError(f"malformed XML: {msg}", shown, line, diagnostics=[
             Diagnostic(shown, line, "error", f"malformed XML: {msg}; fix the file or restore it")]) from exc

@@ -212,7 +212,7 @@ def classify(graph_or_plan: Any, *, rank: int = 0,
     mm = metamodel()
     graph, plan = plan_of(graph_or_plan, rank)
     assembly = graph.assembly
-    program = mm.task.TaskProgram(name=graph.name or assembly.name, assembly=assembly, plan=plan)
+    program = mm.task.TaskProgram(name=assembly.name or graph.name, assembly=assembly, plan=plan)
     for i, arc in enumerate(plan.hyperarcs, start=1):
         name = f"RT_{i}"
         grasped = grasped_component(arc)

@@ -1,4 +1,4 @@
-"""Model-validation tests of the robot program motor.andor: the invariants of the
+"""Model-validation tests of the robot program motor: the invariants of the
 task model, and each task's controller run on the kinematic test robot.
 
 Run them after editing the model and regenerating: ``pytest generated/motor``.
