@@ -96,7 +96,7 @@ def main(argv: list[str] | None = None) -> int:
                                 "first_run_s": first, "second_run_s": second, "files": len(res.files),
                                 "written_first": len(res.written), "unchanged_second": len(res2.unchanged),
                                 "target_s": 0.5}
-        ntasks = max(1, round(args.primitives / 11))
+        ntasks = max(1, -(-args.primitives // 11))  # at least the asked number of primitives
         build, big = _timed(build_program, tasks=ntasks)
         nprims = sum(len(t.primitives) for t in big.tasks)
         full, res = _timed(generate, big, work / "big", ["python_controller", "validation_tests"])
