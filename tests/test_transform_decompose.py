@@ -61,13 +61,16 @@ def test_peg_in_hole_frames(tmp_path):
     _, _, program, _ = decomposed("peg_in_hole", tmp_path)
     task = program.tasks[0]
     d = np.array([0.0, 0.0, 1.0])
-    G = frame_of(task, "grasp")
-    # the peg (z from -0.01 to 0.03) is grasped 10 mm below its top, the tool pointing down
+    G = frame_of(task, "assembly")
+    # the peg (z from -0.01 to 0.03) is held 10 mm below its top, the tool pointing down
     assert G[:3, 3] == pytest.approx([0.0, 0.0, 0.02])
     assert G[:3, 2] == pytest.approx(-d)
-    assert frame_of(task, "approach_grasp")[:3, 3] == pytest.approx([0.0, 0.0, 0.07])
+    # it is picked where it is supplied: the same grasp, moved with the part (orientation kept)
+    S = frame_of(task, "grasp")
+    shift = S[:3, 3] - G[:3, 3]
+    assert np.allclose(S[:3, :3], G[:3, :3]) and np.linalg.norm(shift) > 0.05
+    assert frame_of(task, "approach_grasp")[:3, 3] == pytest.approx(S[:3, 3] + [0.0, 0.0, 0.05])
     assert np.allclose(frame_of(task, "depart_grasp"), frame_of(task, "approach_grasp"))
-    assert np.allclose(frame_of(task, "assembly"), G)
     # the tip (the shaft's free end, z = -0.01) reaches the hole entry (z = 0.02): 30 mm above assembly
     assert frame_of(task, "hole")[:3, 3] == pytest.approx([0.0, 0.0, 0.05])
     tip = task.primitives[8].centreOfComplianceFrame
@@ -121,9 +124,11 @@ def test_put_down_guarded_move_targets_beyond_the_place(tmp_path):
     guarded = next(sp for sp in task.primitives if "guarded" in sp.label)
     assert guarded.action.target == "place_guard"
     # the block is turned by 0.3 rad about z: the jaws close across its 30 mm side (its local y)
-    G = frame_of(task, "grasp")
+    G = frame_of(task, "place")
     assert abs(G[:3, 1] @ np.array([-math.sin(0.3), math.cos(0.3), 0.0])) == pytest.approx(1.0)
     assert G[:3, 3] == pytest.approx([0.02, -0.01, 0.02])  # 10 mm below the top (z = 0.03)
+    S = frame_of(task, "grasp")  # picked from the supply: same orientation, elsewhere
+    assert np.allclose(S[:3, :3], G[:3, :3]) and not np.allclose(S[:3, 3], G[:3, 3])
 
 
 def test_two_pegs_tip_between_the_pegs_and_all_engaged(tmp_path):
@@ -132,7 +137,7 @@ def test_two_pegs_tip_between_the_pegs_and_all_engaged(tmp_path):
     assert task.n == 2
     align = next(sp for sp in task.primitives if sp.label == "Align pegs")
     tip = align.centreOfComplianceFrame
-    G = frame_of(task, "grasp")
+    G = frame_of(task, "assembly")
     world_tip = G @ np.array([tip.x, tip.y, tip.z, 1.0])
     assert world_tip[:3] == pytest.approx([0.0, 0.0, 0.02])  # midway between the two hole entries
     assert frame_of(task, "hole")[:3, 3] == pytest.approx([0.0, 0.0, 0.025 + 0.03])  # over the pin tops
@@ -149,8 +154,11 @@ def test_screwing_changes_tools(tmp_path):
     assert last.action.eClass.name == "ChangeTool" and last.action.tool.name == "jaw_gripper_1"
     screwing = next(sp for sp in task.primitives if sp.label == "Screwing")
     assert render(screwing.goal).startswith("S_Ef(torque) ≥ screw_torque")
-    # a screw driver meets the head: the grasp is at the top of the screw (z = 0.013)
-    assert frame_of(task, "grasp")[:3, 3] == pytest.approx([0.0, 0.0, 0.013])
+    # a screw driver meets the head: the TCP is at the top of the screw (z = 0.013) when it is in
+    # the hole, and at the top of the supplied screw when it is picked up
+    assert frame_of(task, "assembly")[:3, 3] == pytest.approx([0.0, 0.0, 0.013])
+    shift = frame_of(task, "grasp")[:3, 3] - frame_of(task, "assembly")[:3, 3]
+    assert np.linalg.norm(shift[:2]) > 0.05
 
 
 def test_screwing_without_screw_driver_is_a_located_error(tmp_path):

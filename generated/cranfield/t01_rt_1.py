@@ -39,10 +39,10 @@ NAME = "RT_1"
 TYPE = "PutDown"
 
 FRAMES = {
-    "approach_grasp": Frame(0.0, 0.0, 0.07, 0.0, 0.0, 1.0, 0.0),
-    "grasp": Frame(0.0, 0.0, 0.02, 0.0, 0.0, 1.0, 0.0),
-    "depart_grasp": Frame(0.0, 0.0, 0.07, 0.0, 0.0, 1.0, 0.0),
-    "init": Frame(0.0, 0.0, 0.12000000000000001, 0.0, 0.0, 1.0, 0.0),
+    "approach_grasp": Frame(-0.19999999999999998, -0.235, 0.05500000000000001, 0.0, 0.0, 1.0, 0.0),
+    "grasp": Frame(-0.19999999999999998, -0.235, 0.005000000000000001, 0.0, 0.0, 1.0, 0.0),
+    "depart_grasp": Frame(-0.19999999999999998, -0.235, 0.05500000000000001, 0.0, 0.0, 1.0, 0.0),
+    "init": Frame(-0.19999999999999998, -0.235, 0.10500000000000001, 0.0, 0.0, 1.0, 0.0),
     "approach_place": Frame(0.0, 0.0, 0.07, 0.0, 0.0, 1.0, 0.0),
     "place": Frame(0.0, 0.0, 0.02, 0.0, 0.0, 1.0, 0.0),
     "place_guard": Frame(0.0, 0.0, 0.015, 0.0, 0.0, 1.0, 0.0),
@@ -75,7 +75,7 @@ PRIMITIVES = (
     #    and destroy sensors bound it explicitly.
     Primitive(
         "Transfer init to approach grasp",
-        Move("approach_grasp", Frame(0.0, 0.0, 0.07, 0.0, 0.0, 1.0, 0.0)),  # approach_grasp
+        Move("approach_grasp", Frame(-0.19999999999999998, -0.235, 0.05500000000000001, 0.0, 0.0, 1.0, 0.0)),  # approach_grasp
         sensors=("Ip", "Ig", "St", "Sa", "Sf"),
         start=all_of(
             Ip("gripper") == frame("init"),
@@ -96,7 +96,7 @@ PRIMITIVES = (
     #    barrier between the jaws.
     Primitive(
         "Transfer approach grasp to grasp",
-        Move("grasp", Frame(0.0, 0.0, 0.02, 0.0, 0.0, 1.0, 0.0)),  # grasp
+        Move("grasp", Frame(-0.19999999999999998, -0.235, 0.005000000000000001, 0.0, 0.0, 1.0, 0.0)),  # grasp
         sensors=("Ip", "Ep", "Ig"),
         start=all_of(
             Ip("gripper") == frame("approach_grasp"),
@@ -123,7 +123,7 @@ PRIMITIVES = (
     #    bound to the pose of approach_grasp. Losing the part is a failure.
     Primitive(
         "Transfer grasp to depart grasp",
-        Move("depart_grasp", Frame(0.0, 0.0, 0.07, 0.0, 0.0, 1.0, 0.0)),  # depart_grasp
+        Move("depart_grasp", Frame(-0.19999999999999998, -0.235, 0.05500000000000001, 0.0, 0.0, 1.0, 0.0)),  # depart_grasp
         sensors=("Ep", "Ig", "Ip"),
         start=all_of(
             Ep("peg") == "interrupt",

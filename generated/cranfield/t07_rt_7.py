@@ -41,10 +41,10 @@ NAME = "RT_7"
 TYPE = "PegInHoleN"
 
 FRAMES = {
-    "approach_grasp": Frame(0.0, 0.0, 0.081, 0.0, 0.0, 1.0, 0.0),
-    "grasp": Frame(0.0, 0.0, 0.031, 0.0, 0.0, 1.0, 0.0),
-    "depart_grasp": Frame(0.0, 0.0, 0.081, 0.0, 0.0, 1.0, 0.0),
-    "init": Frame(0.0, 0.0, 0.131, 0.0, 0.0, 1.0, 0.0),
+    "approach_grasp": Frame(0.18500000000000016, -0.17400000000000002, 0.056, 0.0, 0.0, 1.0, 0.0),
+    "grasp": Frame(0.18500000000000016, -0.17400000000000002, 0.005999999999999998, 0.0, 0.0, 1.0, 0.0),
+    "depart_grasp": Frame(0.18500000000000016, -0.17400000000000002, 0.056, 0.0, 0.0, 1.0, 0.0),
+    "init": Frame(0.18500000000000016, -0.17400000000000002, 0.10600000000000001, 0.0, 0.0, 1.0, 0.0),
     "approach_hole": Frame(0.0, 0.0004340393814528552, 0.09646203367469822, 0.0, 0.0, 0.9961961327668584, -0.08713934278129419),
     "approach_hole_tilt": Frame(0.0, 0.0004340393814528552, 0.09646203367469822, 0.0, 0.0, 0.9961961327668584, -0.08713934278129419),
     "depart_hole_tilt": Frame(0.0, 0.0004340393814528552, 0.09646203367469822, 0.0, 0.0, 0.9961961327668584, -0.08713934278129419),
@@ -81,7 +81,7 @@ PRIMITIVES = (
     #    and destroy sensors bound it explicitly.
     Primitive(
         "Transfer init to approach grasp",
-        Move("approach_grasp", Frame(0.0, 0.0, 0.081, 0.0, 0.0, 1.0, 0.0)),  # approach_grasp
+        Move("approach_grasp", Frame(0.18500000000000016, -0.17400000000000002, 0.056, 0.0, 0.0, 1.0, 0.0)),  # approach_grasp
         sensors=("Ip", "Ig", "St", "Sa", "Sf"),
         start=all_of(
             Ip("gripper") == frame("init"),
@@ -102,7 +102,7 @@ PRIMITIVES = (
     #    barrier between the jaws.
     Primitive(
         "Transfer approach grasp to grasp",
-        Move("grasp", Frame(0.0, 0.0, 0.031, 0.0, 0.0, 1.0, 0.0)),  # grasp
+        Move("grasp", Frame(0.18500000000000016, -0.17400000000000002, 0.005999999999999998, 0.0, 0.0, 1.0, 0.0)),  # grasp
         sensors=("Ip", "Ep", "Ig"),
         start=all_of(
             Ip("gripper") == frame("approach_grasp"),
@@ -129,7 +129,7 @@ PRIMITIVES = (
     #    bound to the pose of approach_grasp. Losing the part is a failure.
     Primitive(
         "Transfer grasp to depart grasp",
-        Move("depart_grasp", Frame(0.0, 0.0, 0.081, 0.0, 0.0, 1.0, 0.0)),  # depart_grasp
+        Move("depart_grasp", Frame(0.18500000000000016, -0.17400000000000002, 0.056, 0.0, 0.0, 1.0, 0.0)),  # depart_grasp
         sensors=("Ep", "Ig", "Ip"),
         start=all_of(
             Ep("peg") == "interrupt",

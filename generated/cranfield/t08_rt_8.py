@@ -40,10 +40,10 @@ NAME = "RT_8"
 TYPE = "PegInHole"
 
 FRAMES = {
-    "approach_grasp": Frame(0.031, 0.045, 0.079, 0.0, 0.0, 1.0, 0.0),
-    "grasp": Frame(0.031, 0.045, 0.029, 0.0, 0.0, 1.0, 0.0),
-    "depart_grasp": Frame(0.031, 0.045, 0.079, 0.0, 0.0, 1.0, 0.0),
-    "init": Frame(0.031, 0.045, 0.129, 0.0, 0.0, 1.0, 0.0),
+    "approach_grasp": Frame(-0.255, -0.344, 0.054, 0.0, 0.0, 1.0, 0.0),
+    "grasp": Frame(-0.255, -0.344, 0.004, 0.0, 0.0, 1.0, 0.0),
+    "depart_grasp": Frame(-0.255, -0.344, 0.054, 0.0, 0.0, 1.0, 0.0),
+    "init": Frame(-0.255, -0.344, 0.10400000000000001, 0.0, 0.0, 1.0, 0.0),
     "approach_hole": Frame(0.031, 0.04508680787629057, 0.08349240673493966, 0.0, 0.0, 0.9961961327668584, -0.08713934278129419),
     "approach_hole_tilt": Frame(0.031, 0.04508680787629057, 0.08349240673493966, 0.0, 0.0, 0.9961961327668584, -0.08713934278129419),
     "depart_hole_tilt": Frame(0.031, 0.04508680787629057, 0.08349240673493966, 0.0, 0.0, 0.9961961327668584, -0.08713934278129419),
@@ -80,7 +80,7 @@ PRIMITIVES = (
     #    and destroy sensors bound it explicitly.
     Primitive(
         "Transfer init to approach grasp",
-        Move("approach_grasp", Frame(0.031, 0.045, 0.079, 0.0, 0.0, 1.0, 0.0)),  # approach_grasp
+        Move("approach_grasp", Frame(-0.255, -0.344, 0.054, 0.0, 0.0, 1.0, 0.0)),  # approach_grasp
         sensors=("Ip", "Ig", "St", "Sa", "Sf"),
         start=all_of(
             Ip("gripper") == frame("init"),
@@ -101,7 +101,7 @@ PRIMITIVES = (
     #    barrier between the jaws.
     Primitive(
         "Transfer approach grasp to grasp",
-        Move("grasp", Frame(0.031, 0.045, 0.029, 0.0, 0.0, 1.0, 0.0)),  # grasp
+        Move("grasp", Frame(-0.255, -0.344, 0.004, 0.0, 0.0, 1.0, 0.0)),  # grasp
         sensors=("Ip", "Ep", "Ig"),
         start=all_of(
             Ip("gripper") == frame("approach_grasp"),
@@ -128,7 +128,7 @@ PRIMITIVES = (
     #    bound to the pose of approach_grasp. Losing the part is a failure.
     Primitive(
         "Transfer grasp to depart grasp",
-        Move("depart_grasp", Frame(0.031, 0.045, 0.079, 0.0, 0.0, 1.0, 0.0)),  # depart_grasp
+        Move("depart_grasp", Frame(-0.255, -0.344, 0.054, 0.0, 0.0, 1.0, 0.0)),  # depart_grasp
         sensors=("Ep", "Ig", "Ip"),
         start=all_of(
             Ep("peg") == "interrupt",

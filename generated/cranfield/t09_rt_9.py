@@ -44,10 +44,10 @@ NAME = "RT_9"
 TYPE = "PegInHoleN"
 
 FRAMES = {
-    "approach_grasp": Frame(0.0, 0.0, 0.092, 0.0, 0.0, 1.0, 0.0),
-    "grasp": Frame(0.0, 0.0, 0.042, 0.0, 0.0, 1.0, 0.0),
-    "depart_grasp": Frame(0.0, 0.0, 0.092, 0.0, 0.0, 1.0, 0.0),
-    "init": Frame(0.0, 0.0, 0.14200000000000002, 0.0, 0.0, 1.0, 0.0),
+    "approach_grasp": Frame(-0.09, -0.40499999999999997, 0.05499999999999999, 0.0, 0.0, 1.0, 0.0),
+    "grasp": Frame(-0.09, -0.40499999999999997, 0.0049999999999999975, 0.0, 0.0, 1.0, 0.0),
+    "depart_grasp": Frame(-0.09, -0.40499999999999997, 0.05499999999999999, 0.0, 0.0, 1.0, 0.0),
+    "init": Frame(-0.09, -0.40499999999999997, 0.10500000000000001, 0.0, 0.0, 1.0, 0.0),
     "approach_hole": Frame(0.0, 0.0007010269315778795, 0.09701429407100387, 0.0, 0.0, 0.9961961327668584, -0.08713934278129419),
     "approach_hole_tilt": Frame(0.0, 0.0007010269315778795, 0.09701429407100387, 0.0, 0.0, 0.9961961327668584, -0.08713934278129419),
     "depart_hole_tilt": Frame(0.0, 0.0007010269315778795, 0.09701429407100387, 0.0, 0.0, 0.9961961327668584, -0.08713934278129419),
@@ -84,7 +84,7 @@ PRIMITIVES = (
     #    and destroy sensors bound it explicitly.
     Primitive(
         "Transfer init to approach grasp",
-        Move("approach_grasp", Frame(0.0, 0.0, 0.092, 0.0, 0.0, 1.0, 0.0)),  # approach_grasp
+        Move("approach_grasp", Frame(-0.09, -0.40499999999999997, 0.05499999999999999, 0.0, 0.0, 1.0, 0.0)),  # approach_grasp
         sensors=("Ip", "Ig", "St", "Sa", "Sf"),
         start=all_of(
             Ip("gripper") == frame("init"),
@@ -105,7 +105,7 @@ PRIMITIVES = (
     #    barrier between the jaws.
     Primitive(
         "Transfer approach grasp to grasp",
-        Move("grasp", Frame(0.0, 0.0, 0.042, 0.0, 0.0, 1.0, 0.0)),  # grasp
+        Move("grasp", Frame(-0.09, -0.40499999999999997, 0.0049999999999999975, 0.0, 0.0, 1.0, 0.0)),  # grasp
         sensors=("Ip", "Ep", "Ig"),
         start=all_of(
             Ip("gripper") == frame("approach_grasp"),
@@ -132,7 +132,7 @@ PRIMITIVES = (
     #    bound to the pose of approach_grasp. Losing the part is a failure.
     Primitive(
         "Transfer grasp to depart grasp",
-        Move("depart_grasp", Frame(0.0, 0.0, 0.092, 0.0, 0.0, 1.0, 0.0)),  # depart_grasp
+        Move("depart_grasp", Frame(-0.09, -0.40499999999999997, 0.05499999999999999, 0.0, 0.0, 1.0, 0.0)),  # depart_grasp
         sensors=("Ep", "Ig", "Ip"),
         start=all_of(
             Ep("peg") == "interrupt",

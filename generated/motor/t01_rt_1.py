@@ -40,10 +40,10 @@ NAME = "RT_1"
 TYPE = "PegInHole"
 
 FRAMES = {
-    "approach_grasp": Frame(0.0, 0.0, 0.096, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
-    "grasp": Frame(0.0, 0.0, 0.046, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
-    "depart_grasp": Frame(0.0, 0.0, 0.096, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
-    "init": Frame(0.0, 0.0, 0.14600000000000002, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
+    "approach_grasp": Frame(-0.26, -0.2, 0.094, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
+    "grasp": Frame(-0.26, -0.2, 0.044, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
+    "depart_grasp": Frame(-0.26, -0.2, 0.094, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
+    "init": Frame(-0.26, -0.2, 0.14400000000000002, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
     "approach_hole": Frame(0.007639093113570243, 0.0, 0.10933179267468868, 0.06161682018879215, -0.7044170408712598, -0.7044170408712598, 0.06161682018879215),
     "approach_hole_tilt": Frame(0.007639093113570243, 0.0, 0.10933179267468868, 0.06161682018879215, -0.7044170408712598, -0.7044170408712598, 0.06161682018879215),
     "depart_hole_tilt": Frame(0.007639093113570243, 0.0, 0.10933179267468868, 0.06161682018879215, -0.7044170408712598, -0.7044170408712598, 0.06161682018879215),
@@ -80,7 +80,7 @@ PRIMITIVES = (
     #    and destroy sensors bound it explicitly.
     Primitive(
         "Transfer init to approach grasp",
-        Move("approach_grasp", Frame(0.0, 0.0, 0.096, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0)),  # approach_grasp
+        Move("approach_grasp", Frame(-0.26, -0.2, 0.094, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0)),  # approach_grasp
         sensors=("Ip", "Ig", "St", "Sa", "Sf"),
         start=all_of(
             Ip("gripper") == frame("init"),
@@ -101,7 +101,7 @@ PRIMITIVES = (
     #    barrier between the jaws.
     Primitive(
         "Transfer approach grasp to grasp",
-        Move("grasp", Frame(0.0, 0.0, 0.046, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0)),  # grasp
+        Move("grasp", Frame(-0.26, -0.2, 0.044, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0)),  # grasp
         sensors=("Ip", "Ep", "Ig"),
         start=all_of(
             Ip("gripper") == frame("approach_grasp"),
@@ -128,7 +128,7 @@ PRIMITIVES = (
     #    bound to the pose of approach_grasp. Losing the part is a failure.
     Primitive(
         "Transfer grasp to depart grasp",
-        Move("depart_grasp", Frame(0.0, 0.0, 0.096, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0)),  # depart_grasp
+        Move("depart_grasp", Frame(-0.26, -0.2, 0.094, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0)),  # depart_grasp
         sensors=("Ep", "Ig", "Ip"),
         start=all_of(
             Ep("peg") == "interrupt",

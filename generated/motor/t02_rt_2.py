@@ -40,10 +40,10 @@ NAME = "RT_2"
 TYPE = "PegInHole"
 
 FRAMES = {
-    "approach_grasp": Frame(0.0, 0.0, 0.082, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
-    "grasp": Frame(0.0, 0.0, 0.032, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
-    "depart_grasp": Frame(0.0, 0.0, 0.082, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
-    "init": Frame(0.0, 0.0, 0.132, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
+    "approach_grasp": Frame(-0.18, -0.18, 0.054000000000000006, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
+    "grasp": Frame(-0.18, -0.18, 0.004, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
+    "depart_grasp": Frame(-0.18, -0.18, 0.054000000000000006, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
+    "init": Frame(-0.18, -0.18, 0.10400000000000001, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
     "approach_hole": Frame(0.0006944630103245669, 0.0, 0.10993925387951715, 0.06161682018879215, -0.7044170408712598, -0.7044170408712598, 0.06161682018879215),
     "approach_hole_tilt": Frame(0.0006944630103245669, 0.0, 0.10993925387951715, 0.06161682018879215, -0.7044170408712598, -0.7044170408712598, 0.06161682018879215),
     "depart_hole_tilt": Frame(0.0006944630103245669, 0.0, 0.10993925387951715, 0.06161682018879215, -0.7044170408712598, -0.7044170408712598, 0.06161682018879215),
@@ -80,7 +80,7 @@ PRIMITIVES = (
     #    and destroy sensors bound it explicitly.
     Primitive(
         "Transfer init to approach grasp",
-        Move("approach_grasp", Frame(0.0, 0.0, 0.082, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0)),  # approach_grasp
+        Move("approach_grasp", Frame(-0.18, -0.18, 0.054000000000000006, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0)),  # approach_grasp
         sensors=("Ip", "Ig", "St", "Sa", "Sf"),
         start=all_of(
             Ip("gripper") == frame("init"),
@@ -101,7 +101,7 @@ PRIMITIVES = (
     #    barrier between the jaws.
     Primitive(
         "Transfer approach grasp to grasp",
-        Move("grasp", Frame(0.0, 0.0, 0.032, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0)),  # grasp
+        Move("grasp", Frame(-0.18, -0.18, 0.004, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0)),  # grasp
         sensors=("Ip", "Ep", "Ig"),
         start=all_of(
             Ip("gripper") == frame("approach_grasp"),
@@ -128,7 +128,7 @@ PRIMITIVES = (
     #    bound to the pose of approach_grasp. Losing the part is a failure.
     Primitive(
         "Transfer grasp to depart grasp",
-        Move("depart_grasp", Frame(0.0, 0.0, 0.082, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0)),  # depart_grasp
+        Move("depart_grasp", Frame(-0.18, -0.18, 0.054000000000000006, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0)),  # depart_grasp
         sensors=("Ep", "Ig", "Ip"),
         start=all_of(
             Ep("peg") == "interrupt",

@@ -40,10 +40,10 @@ NAME = "RT_3"
 TYPE = "PegInHole"
 
 FRAMES = {
-    "approach_grasp": Frame(0.0, 0.0, 0.10500000000000001, 0.0, 0.0, 1.0, 0.0),
-    "grasp": Frame(0.0, 0.0, 0.055, 0.0, 0.0, 1.0, 0.0),
-    "depart_grasp": Frame(0.0, 0.0, 0.10500000000000001, 0.0, 0.0, 1.0, 0.0),
-    "init": Frame(0.0, 0.0, 0.155, 0.0, 0.0, 1.0, 0.0),
+    "approach_grasp": Frame(-0.059999999999999984, -0.22, 0.05500000000000001, 0.0, 0.0, 1.0, 0.0),
+    "grasp": Frame(-0.059999999999999984, -0.22, 0.0049999999999999975, 0.0, 0.0, 1.0, 0.0),
+    "depart_grasp": Frame(-0.059999999999999984, -0.22, 0.05500000000000001, 0.0, 0.0, 1.0, 0.0),
+    "init": Frame(-0.059999999999999984, -0.22, 0.105, 0.0, 0.0, 1.0, 0.0),
     "approach_hole": Frame(0.0, 0.0008680787629057087, 0.11092406734939644, 0.0, 0.0, 0.9961961327668584, -0.08713934278129419),
     "approach_hole_tilt": Frame(0.0, 0.0008680787629057087, 0.11092406734939644, 0.0, 0.0, 0.9961961327668584, -0.08713934278129419),
     "depart_hole_tilt": Frame(0.0, 0.0008680787629057087, 0.11092406734939644, 0.0, 0.0, 0.9961961327668584, -0.08713934278129419),
@@ -80,7 +80,7 @@ PRIMITIVES = (
     #    and destroy sensors bound it explicitly.
     Primitive(
         "Transfer init to approach grasp",
-        Move("approach_grasp", Frame(0.0, 0.0, 0.10500000000000001, 0.0, 0.0, 1.0, 0.0)),  # approach_grasp
+        Move("approach_grasp", Frame(-0.059999999999999984, -0.22, 0.05500000000000001, 0.0, 0.0, 1.0, 0.0)),  # approach_grasp
         sensors=("Ip", "Ig", "St", "Sa", "Sf"),
         start=all_of(
             Ip("gripper") == frame("init"),
@@ -101,7 +101,7 @@ PRIMITIVES = (
     #    barrier between the jaws.
     Primitive(
         "Transfer approach grasp to grasp",
-        Move("grasp", Frame(0.0, 0.0, 0.055, 0.0, 0.0, 1.0, 0.0)),  # grasp
+        Move("grasp", Frame(-0.059999999999999984, -0.22, 0.0049999999999999975, 0.0, 0.0, 1.0, 0.0)),  # grasp
         sensors=("Ip", "Ep", "Ig"),
         start=all_of(
             Ip("gripper") == frame("approach_grasp"),
@@ -128,7 +128,7 @@ PRIMITIVES = (
     #    bound to the pose of approach_grasp. Losing the part is a failure.
     Primitive(
         "Transfer grasp to depart grasp",
-        Move("depart_grasp", Frame(0.0, 0.0, 0.10500000000000001, 0.0, 0.0, 1.0, 0.0)),  # depart_grasp
+        Move("depart_grasp", Frame(-0.059999999999999984, -0.22, 0.05500000000000001, 0.0, 0.0, 1.0, 0.0)),  # depart_grasp
         sensors=("Ep", "Ig", "Ip"),
         start=all_of(
             Ep("peg") == "interrupt",

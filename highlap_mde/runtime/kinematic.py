@@ -31,7 +31,11 @@ the depart direction):
 * a blocked set-point presses with ``stiffness`` times its depth behind the
   surface, along the axis; the actual pose is the set-point projected out.
 
-The part starts at the TCP pose ``grasp``; it is *between the jaws* while the
+A position-controlled Move settles on its target: a step that would end within
+``pose_tolerance`` of it lands on it, so the next primitive starts at the target
+(after a long transfer from the supply, no lateral residue over the hole).
+
+The part starts at the TCP pose ``grasp`` (where it is supplied); it is *between the jaws* while the
 TCP is within ``pose_tolerance`` of the pose that holds it; closing the jaws
 there holds it (the jaws centre it at the TCP); opening releases it where it is.
 """
@@ -228,7 +232,11 @@ class KinematicRobot:
         target = self._target
         sp = self.setpoint
         remaining = sp.distance(target)
-        if remaining <= step:
+        # a position-controlled move settles on its target: a step that would end within
+        # the pose tolerance of it lands on it (so a goal "at the target" sees the target
+        # itself, not a pose up to a tolerance short of it along the path)
+        settle = 0.0 if compliant or self.geometry is None else self.geometry.param("pose_tolerance")
+        if remaining <= step + settle:
             sp = target
         else:
             sp = sp.interpolate(target, step / remaining)

@@ -7,7 +7,10 @@ the program's sensors, and the task gets
 
 * its **frames** (``RobotTask.frames``): TCP poses in the world frame of the
   workcell, bound from the geometry by the binder of its type (:data:`BINDERS`):
-  the grasp from the grasped part and its tool, the hole from the fitted
+  the grasp from the grasped part and its tool, where the part is supplied
+  (:func:`supply_layout`; ``init``, ``approach_grasp``, ``grasp`` and
+  ``depart_grasp`` are mapped from the assembled pose to the supply pose), the
+  hole from the fitted
   features in the assembled pose, the place from the AGAINST faces, approach and
   depart offsets along the depart direction, the tilted approach by
   ``tilt_angle``; every ``Move``/``HybridMove`` gets the numeric value of its
@@ -25,6 +28,7 @@ of every template: ``docs/skill-library.md``. Units: metres, radians, newtons.
 
 from __future__ import annotations
 
+import json
 import math
 import re
 import warnings
@@ -34,6 +38,7 @@ from typing import Any
 
 import numpy as np
 
+from highlap_mde._resources import data_dir
 from highlap_mde.errors import Diagnostic, TransformError
 from highlap_mde.model import frames
 from highlap_mde.model.metamodel import metamodel
@@ -44,7 +49,7 @@ from highlap_mde.transform.geometry import axis_segment, feature_matrix, orthono
 from highlap_mde.transform.library import load_library, template_for
 
 __all__ = ["decompose", "Binding", "BINDERS", "bind_task", "grasp_pose", "RUNTIME_FRAMES", "STATE_LITERALS",
-           "REQUIRED_PARAMETERS"]
+           "REQUIRED_PARAMETERS", "SUPPLY_FRAMES", "supply_area", "supply_layout", "supply_transform"]
 
 #: the parameters the binders read (the library must define them; an assembly may override them)
 REQUIRED_PARAMETERS = ("approach_offset", "depart_offset", "tilt_angle", "grasp_depth", "guard_overtravel",
@@ -54,6 +59,8 @@ RUNTIME_FRAMES = frozenset({"hole_next", "approach_hole_tilt_next"})
 #: the symbolic states a comparison may name (docs/skill-primitives.md)
 STATE_LITERALS = frozenset({"off", "on", "interrupt", "no_peg", "TimeOk", "TimeOut", "Off", "On", "in_hole",
                             "jaw_gripper", "multi_finger_gripper", "screw_driver"})
+#: the frames bound where the part is picked up (mapped to its supply pose); all others stay assembled
+SUPPLY_FRAMES = ("init", "approach_grasp", "grasp", "depart_grasp")
 _NUMBER = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
 
 
@@ -278,6 +285,98 @@ BINDERS: dict[str, Callable[[Any, dict[str, float], list[Diagnostic] | None], Bi
 }
 
 
+def supply_area() -> dict[str, Any]:
+    """The ``supply`` area of the workcell description (``sim/workcell.json``): origin,
+    row, next_row (unit, horizontal), row_length, spacing, clearance (m, world)."""
+    try:
+        workcell = json.loads((data_dir("sim") / "workcell.json").read_text(encoding="utf-8"))
+        area = dict(workcell["supply"])
+        for key in ("origin", "row", "next_row"):
+            area[key] = np.array(area[key], dtype=float)
+            if area[key].shape != (3,):
+                raise ValueError(f"supply.{key} is not a 3-vector")
+        for key in ("row_length", "spacing", "clearance"):
+            area[key] = float(area[key])
+    except (OSError, KeyError, TypeError, ValueError) as exc:
+        raise TransformError(f"the workcell description {data_dir('sim') / 'workcell.json'} has no usable "
+                             f"supply area ({exc}): give supply.origin, row, next_row, row_length, spacing "
+                             "and clearance") from None
+    return area
+
+
+def supply_layout(assembly: Any, area: dict[str, Any] | None = None) -> dict[int, np.ndarray]:
+    """The supply pose (4x4 base frame, world) of every non-fixed component of
+    ``assembly``, keyed by ``id`` of the component: its ``supply`` frame when given,
+    else a slot of the supply area (:func:`supply_area`).
+
+    Slots follow the order of the components in the model. A part keeps its
+    assembled orientation (so its grasp stays valid) and is translated so that its
+    bounding box (assembled orientation, world axes) rests with its lowest point on
+    the supply plane (z of ``origin``), starts at the row's cursor along ``row`` and
+    is centred on the row's middle line; boxes are ``spacing`` apart, a row holds at
+    most ``row_length`` (a longer part gets a row of its own), the next row begins
+    ``spacing`` beyond the deepest box of the row along ``next_row``. The first row
+    starts at ``origin`` along ``row``; its near edge lies at ``origin`` along
+    ``next_row``, or ``clearance`` beyond the assembled product's footprint if that is
+    farther."""
+    area = supply_area() if area is None else area
+    origin, row, nxt = area["origin"], area["row"], area["next_row"]
+    spacing, length = area["spacing"], area["row_length"]
+    components = [real(c) for c in assembly.components]
+    boxes = {id(c): world_points(c) for c in components}
+    product = [b for b in boxes.values() if len(b)]
+    near = float(origin @ nxt)
+    if product:
+        near = max(near, float(np.max(np.concatenate(product) @ nxt)) + area["clearance"])
+    out: dict[int, np.ndarray] = {}
+    cursor, depth, used = 0.0, 0.0, 0
+    for c in components:
+        if c.fixed:
+            continue
+        B = frames.world_matrix(c)
+        if c.supply is not None:
+            out[id(c)] = frames.to_matrix(c.supply)
+            continue
+        pts = boxes[id(c)]
+        if len(pts) == 0:
+            pts = B[:3, 3][None, :]
+        along, across, up = pts @ row, pts @ nxt, pts[:, 2]
+        width, deep = float(np.ptp(along)), float(np.ptp(across))
+        if used and cursor + width > length + 1e-12:
+            near += depth + spacing
+            cursor, depth, used = 0.0, 0.0, 0
+        start = float(origin @ row) + cursor
+        target = start * row + (near + deep / 2.0) * nxt
+        current = float(along.min()) * row + (float(across.min()) + deep / 2.0) * nxt
+        shift = target - current
+        shift[2] = float(origin[2]) - float(up.min())
+        out[id(c)] = _translate(B, shift)
+        cursor += width + spacing
+        depth = max(depth, deep)
+        used += 1
+    return out
+
+
+def supply_transform(task: Any, layout: dict[int, np.ndarray] | None = None) -> np.ndarray:
+    """The rigid transform (world) from the grasped part's assembled pose to its supply
+    pose: supply base times the inverse of the assembled base. The identity for a
+    multi-part active half (the program built it where it is assembled, so it is
+    picked there) and for a part without a supply pose (a fixed one)."""
+    active = [real(c) for c in task.active]
+    if len(active) != 1:
+        return np.eye(4)
+    program = task.eContainer()
+    assembly = program.assembly if program is not None else None
+    if layout is None:
+        if assembly is None:
+            return np.eye(4)
+        layout = supply_layout(assembly)
+    S = layout.get(id(active[0]))
+    if S is None:
+        return np.eye(4)
+    return np.asarray(S @ np.linalg.inv(frames.world_matrix(active[0])))
+
+
 def _parameters(library: Any, assembly: Any, derived: dict[str, tuple[float, str, str]]
                 ) -> dict[str, tuple[float, str | None, str | None]]:
     values: dict[str, tuple[float, str | None, str | None]] = {
@@ -291,8 +390,12 @@ def _parameters(library: Any, assembly: Any, derived: dict[str, tuple[float, str
     return values
 
 
-def bind_task(task: Any, library: Any, diagnostics: list[Diagnostic] | None = None) -> tuple[Binding, dict[str, Any]]:
-    """The binding and parameters of one classified task (no model changes)."""
+def bind_task(task: Any, library: Any, diagnostics: list[Diagnostic] | None = None,
+              layout: dict[int, np.ndarray] | None = None) -> tuple[Binding, dict[str, Any]]:
+    """The binding and parameters of one classified task (no model changes). The
+    binders bind every frame at the assembled pose; the :data:`SUPPLY_FRAMES` are then
+    mapped to where the part is picked up (:func:`supply_transform`, ``layout`` from
+    :func:`supply_layout`, computed when None)."""
     program = task.eContainer()
     assembly = program.assembly if program is not None else None
     base = {n: v for n, (v, _, _) in _parameters(library, assembly, {}).items()}
@@ -303,6 +406,10 @@ def bind_task(task: Any, library: Any, diagnostics: list[Diagnostic] | None = No
                              f"frames of {task.name} needs: add it to the library (or to the assembly)",
                              file, line, path)
     binding = BINDERS[task.type.name](task, base, diagnostics)
+    T = supply_transform(task, layout)
+    for name in SUPPLY_FRAMES:
+        if name in binding.frames:
+            binding.frames[name] = T @ binding.frames[name]
     return binding, _parameters(library, assembly, binding.derived)
 
 
@@ -320,13 +427,13 @@ class _Binder:
     """Copies one task's templates into primitives."""
 
     def __init__(self, task: Any, library: Any, sensor_map: dict[int, Any],
-                 diagnostics: list[Diagnostic] | None) -> None:
+                 diagnostics: list[Diagnostic] | None, layout: dict[int, np.ndarray] | None = None) -> None:
         self.mm = metamodel()
         self.task = task
         self.library = library
         self.sensor_map = sensor_map
         self.diagnostics = diagnostics
-        self.binding, self.params = bind_task(task, library, diagnostics)
+        self.binding, self.params = bind_task(task, library, diagnostics, layout)
 
     def sensor(self, s: Any) -> Any:
         return self.sensor_map[id(s)]
@@ -490,6 +597,7 @@ def decompose(program: Any, library: Any = None, *, diagnostics: list[Diagnostic
         copy = mm.task.Sensor(name=s.name, kind=s.kind, description=s.description)
         program.sensors.append(copy)
         sensor_map[id(s)] = copy
+    layout = supply_layout(program.assembly) if program.assembly is not None else None
     for task in program.tasks:
         task.frames.clear()
         task.parameters.clear()
@@ -502,5 +610,5 @@ def decompose(program: Any, library: Any = None, *, diagnostics: list[Diagnostic
             raise TransformError(f"the skill library has no template for {_type(task)} ({task.type.name}), "
                                  f"which {task.name} needs: add a TaskTemplate with taskType {task.type.name}",
                                  file, line, path)
-        _Binder(task, library, sensor_map, diagnostics).run(template)
+        _Binder(task, library, sensor_map, diagnostics, layout).run(template)
     return program
