@@ -124,3 +124,15 @@ def test_a_supply_frame_that_is_no_rigid_transform_is_a_located_error(tmp_path):
     loaded = ModelSet().load(path, expected="assembly.Assembly")
     found = [d for d in check_semantics(loaded) if d.severity == "error"]
     assert any("rigid" in d.message and d.file and d.line and "crank" in (d.path or "") for d in found), found
+
+
+def test_a_multi_part_active_half_is_picked_where_it_was_assembled(tmp_path):
+    graph, program = _decomposed("peg_in_hole", tmp_path)
+    task = program.tasks[0]
+    assert not np.allclose(_frame(task, "grasp"), _frame(task, "assembly"))
+    # with a second part in the active half, the subassembly was built in place: no supply slot
+    other = next(c for c in graph.assembly.components if c.name != task.active[0].name)
+    task.active.append(other)
+    decompose(program)
+    task = program.tasks[0]
+    assert np.allclose(_frame(task, "grasp"), _frame(task, "assembly"))
