@@ -79,6 +79,19 @@ def test_hand_edit_is_refused_unless_forced(tmp_path: Path) -> None:
     assert "a = 5" in f.read_text() and "b = 2" in f.read_text()
 
 
+def test_refusal_hint_fits_the_kind_of_file(tmp_path: Path) -> None:
+    report = "# Report\nvalue 1\n"
+    write_artefacts(tmp_path, arts() + arts(report, path="r.md"), ["t"])
+    for name, old, new in (("m.py", "b = 2", "b = 3"), ("r.md", "value 1", "value 2")):
+        f = tmp_path / name
+        f.write_text(f.read_text().replace(old, new))
+    with pytest.raises(CodegenError) as err:
+        write_artefacts(tmp_path, arts() + arts(report, path="r.md"), ["t"])
+    by_file = {Path(d.file).name: d.message for d in err.value.diagnostics}
+    assert "'# region user: <id>' block" in by_file["m.py"]
+    assert "region" not in by_file["r.md"] and "move the file away" in by_file["r.md"]
+
+
 def test_foreign_file_is_refused(tmp_path: Path) -> None:
     (tmp_path / "m.py").write_text("mine\n")
     with pytest.raises(CodegenError, match="not written by the generator"):

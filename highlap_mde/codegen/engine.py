@@ -254,9 +254,11 @@ def plan_writes(folder: Path, artefacts: list[Artefact], targets_run: Iterable[s
             if not force and not owned(art.path, old):
                 why = ("its generated part was edited by hand" if art.path in manifest
                        else "it was not written by the generator")
+                # only Python modules have user-code regions; a report or diagram is regenerated whole
+                hint = ("move hand-written code into a '# region user: <id>' block" if path.suffix == ".py"
+                        else "move the file away to keep the edit")
                 problems.append(Diagnostic(str(path), 1, "error",
-                                           f"refusing to overwrite: {why}; move hand-written code into a "
-                                           "'# region user: <id>' block or rerun with --force"))
+                                           f"refusing to overwrite: {why}; {hint}, or rerun with --force"))
                 continue
             try:
                 text, orphans = fill_regions(text, parse_regions(old))
