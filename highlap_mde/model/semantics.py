@@ -185,7 +185,7 @@ def _check_components(root: Any) -> list[Diagnostic]:
             found.append(_diag(c, f"component '{c.name}' has no tool; set its 'tool' to the tool that "
                                   f"handles it (the assembly's tools: {names})"))
         if not (math.isfinite(c.mass) and c.mass > 0):
-            found.append(_diag(c, f"component '{c.name}' has mass {c.mass:g} kg; the mass must be positive"))
+            found.append(_diag(c, f"component '{c.name}' has mass {c.mass:g} kg; the mass must be positive and finite"))
         if not (math.isfinite(c.friction) and c.friction >= 0):
             found.append(_diag(c, f"component '{c.name}' has friction coefficient {c.friction:g}; "
                                   "it must be 0 or more"))
