@@ -203,29 +203,21 @@ def enumerate_nodes(
     while head < len(queue):
         node = queue[head]
         head += 1
-        accepted: list[Cut] = []
         found = cuts(graph, node)
         result.examined += len(found)
-        if accept is None and allowed is None:
+        if accept is None and allowed is None:  # connectivity only: every connected cut is kept
+            kept = found
             accepted = [Cut(node, a, b, True) for a, b in found]
+        else:
+            kept, accepted = [], []
             for a, b in found:
-                if a not in seen:
-                    seen.add(a)
-                    queue.append(a)
-                if b not in seen:
-                    seen.add(b)
-                    queue.append(b)
-            result.cuts[node] = accepted
-            if progress is not None and head % 500 == 0:
-                progress(f"planning: {head} of {len(queue)} nodes, {result.examined} cuts examined")
-            continue
-        for a, b in found:
-            if allowed is not None and not (allowed(a) and allowed(b)):
-                continue
-            payload = accept(node, a, b) if accept is not None else True
-            if payload is None:
-                continue
-            accepted.append(Cut(node, a, b, payload))
+                if allowed is not None and not (allowed(a) and allowed(b)):
+                    continue
+                payload = accept(node, a, b) if accept is not None else True
+                if payload is not None:
+                    kept.append((a, b))
+                    accepted.append(Cut(node, a, b, payload))
+        for a, b in kept:
             if a not in seen:
                 seen.add(a)
                 queue.append(a)
