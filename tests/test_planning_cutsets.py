@@ -129,3 +129,19 @@ def test_accept_and_allowed_filter_nodes():
 def test_disconnected_root_is_refused():
     with pytest.raises(ValueError):
         enumerate_nodes(LiaisonGraph(3, [(0, 1)]))
+
+
+def test_deep_growth_needs_no_recursion_limit():
+    # growing a half along a chain goes one step deeper per part; 3000 parts are
+    # three times Python's default recursion limit, which importing the planner
+    # leaves as it was
+    import subprocess
+    import sys
+
+    code = ("import sys; limit = sys.getrecursionlimit(); import highlap_mde.planning; "
+            "assert sys.getrecursionlimit() == limit, sys.getrecursionlimit()")
+    subprocess.run([sys.executable, "-c", code], check=True)
+    n = 3000
+    cuts = connected_cuts(chain(n), (1 << n) - 1)
+    assert len(cuts) == n - 1
+    assert cuts == sorted(cuts, key=lambda c: c[0].bit_count())  # grown one part at a time

@@ -77,3 +77,13 @@ def test_ties_are_broken_by_the_key():
     arcs = [a1, a2, inner1, inner2]
     assert best_plan({}, arcs, 0b111).arcs[-1] is a1
     assert best_plan({}, arcs, 0b111, tie_key=lambda a: a.active).arcs[-1] is a2
+
+
+def test_k_best_expands_deep_trees():
+    # a tree that takes one part off at a time is as deep as the assembly has parts
+    n = 3000
+    arcs = [Arc((1 << (i + 1)) - 1, 1 << i, (1 << i) - 1, 1.0) for i in range(1, n)]
+    plans = k_best_plans({}, arcs, (1 << n) - 1, 2)
+    assert len(plans) == 1 and len(plans[0].arcs) == n - 1
+    assert plans[0].cost == pytest.approx(n - 1)
+    assert [a.active for a in plans[0].arcs] == [1 << i for i in range(1, n)]  # innermost first

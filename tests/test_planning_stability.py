@@ -127,3 +127,14 @@ def test_cone_shortcuts_agree_with_one_programme_per_direction(seed):
         finally:
             stability.DIRECT = True
         assert [tuple(np.round(d, 9)) for d, _ in ref.stable] == [tuple(np.round(d, 9)) for d, _ in fast.stable]
+
+
+def test_solve_count_belongs_to_the_call():
+    # no module-level counter: each classification reports its own programmes
+    bodies, contacts = peg_in_blind_hole()
+    first = classify(bodies, contacts)
+    second = classify(bodies, contacts)
+    exhaustive = classify(bodies, contacts, exhaustive=True)
+    assert first.solves == second.solves > 0
+    assert exhaustive.solves == len(DIRECTIONS)  # one min-max programme per direction, no certificates
+    assert first.solves < exhaustive.solves  # the cone shortcuts save programmes

@@ -24,14 +24,16 @@ memoises nodes, so each subassembly appears once however many cuts produce it.
 
 from __future__ import annotations
 
-import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
 from highlap_mde.planning.liaison import LiaisonGraph, popcount
 
 __all__ = ["connected_cuts", "brute_force_cuts", "enumerate_nodes", "Enumeration", "Cut"]
+
+#: one growth step of :func:`connected_cuts`: (half, other half, excluded, neighbours, other connected)
+_Growth = tuple[int, int, int, int, bool]
 
 
 def connected_cuts(graph: LiaisonGraph, node: int) -> list[tuple[int, int]]:
@@ -78,9 +80,12 @@ def connected_cuts(graph: LiaisonGraph, node: int) -> list[tuple[int, int]]:
             scan ^= low
         return out_nb
 
-    def grow(c: int, other: int, x: int, nbc: int, other_connected: bool) -> None:
+    def grow(c: int, other: int, x: int, nbc: int, other_connected: bool) -> Iterator[_Growth]:
         # c: the connected half so far (holds t); other = node \ c; x: excluded from c;
         # nbc: the neighbours of c (all in other); other_connected: whether other is.
+        # Yields the arguments of each deeper growth step instead of recursing (the depth
+        # reaches the number of components); the loop below runs them depth-first, in the
+        # order a recursion would.
         nb = nbc & ~x
         excluded = x
         while nb:
@@ -96,7 +101,7 @@ def connected_cuts(graph: LiaisonGraph, node: int) -> list[tuple[int, int]]:
                     c2 = c | v
                     out.append((c2, rest))
                     if rest & (rest - 1):  # a single component left cannot be split again
-                        grow(c2, rest, excluded, (nbc | adj[vi]) & rest, True)
+                        yield c2, rest, excluded, (nbc | adj[vi]) & rest, True
                 elif excluded:
                     # the excluded components must stay together in the other half: only
                     # the component of rest that holds them can be that half
@@ -105,7 +110,7 @@ def connected_cuts(graph: LiaisonGraph, node: int) -> list[tuple[int, int]]:
                         c2 = node & ~k
                         out.append((c2, k))
                         if k & (k - 1):
-                            grow(c2, k, excluded, neighbours_in(c2, k), True)
+                            yield c2, k, excluded, neighbours_in(c2, k), True
                     else:
                         # if the excluded set (with v, excluded from here on) is not
                         # connected even inside all of `other`, no later sibling can
@@ -121,14 +126,20 @@ def connected_cuts(graph: LiaisonGraph, node: int) -> list[tuple[int, int]]:
                         c2 = node & ~k
                         out.append((c2, k))
                         if k & (k - 1):
-                            grow(c2, k, excluded, neighbours_in(c2, k), True)
+                            yield c2, k, excluded, neighbours_in(c2, k), True
             excluded |= v
 
     first = node & ~t
     connected = graph.connected(first)
     if connected:
         out.append((t, first))
-    grow(t, first, 0, adj[t.bit_length() - 1] & node, connected)
+    stack = [grow(t, first, 0, adj[t.bit_length() - 1] & node, connected)]
+    while stack:
+        step = next(stack[-1], None)
+        if step is None:
+            stack.pop()
+        else:
+            stack.append(grow(*step))
     return out
 
 
@@ -228,6 +239,3 @@ def enumerate_nodes(
         if progress is not None and head % 500 == 0:
             progress(f"planning: {head} of {len(queue)} nodes, {result.examined} cuts examined")
     return result
-
-
-sys.setrecursionlimit(max(sys.getrecursionlimit(), 10000))

@@ -163,18 +163,22 @@ def k_best_plans(node_cost: Mapping[int, float], arcs: Sequence[ArcLike], root: 
                     heapq.heappush(heap, (arc.cost + la[ni][0] + lp[nj][0], idx, ni, nj, idx))
         kb[m] = out
 
-    def expand(m: int, rank: int, choice: dict[int, Any]) -> None:
-        cost, arc, i, j = kb[m][rank]
-        if arc is None:
-            return
-        choice[m] = arc
-        expand(arc.active, i, choice)
-        expand(arc.passive, j, choice)
+    def expand(root_rank: int) -> dict[int, Any]:
+        # the chosen arc of every node of the tree of that rank (a stack, not a recursion:
+        # the depth reaches the number of parts)
+        choice: dict[int, Any] = {}
+        todo = [(root, root_rank)]
+        while todo:
+            m, rank = todo.pop()
+            _, arc, i, j = kb[m][rank]
+            if arc is not None:
+                choice[m] = arc
+                todo += ((arc.passive, j), (arc.active, i))
+        return choice
 
     plans = []
     for rank in range(len(kb.get(root, []))):
-        choice: dict[int, Any] = {}
-        expand(root, rank, choice)
+        choice = expand(rank)
         plans.append(TreePlan(kb[root][rank][0], execution_order(choice, root)))
     return plans
 

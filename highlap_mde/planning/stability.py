@@ -115,12 +115,14 @@ class Equilibrium:
 @dataclass
 class StabilityResult:
     """TOTAL / PARTIAL / NONE, the stable directions with their largest contact force,
-    and the preferred one (index into ``stable``)."""
+    and the preferred one (index into ``stable``); ``solves`` counts the linear
+    programmes solved to find it (for the benchmarks; not part of the outcome)."""
 
     kind: str
     stable: list[tuple[np.ndarray, float]] = field(default_factory=list)
     preferred: int | None = None
     held: int | None = None
+    solves: int = field(default=0, compare=False)
 
     @property
     def fraction(self) -> float:
@@ -161,7 +163,6 @@ class _DirectLP:
         for i in range(rows):
             v = float(rhs[i])
             self.highs.changeRowBounds(i, v, v)
-        COUNTERS["solves"] += 1
         self.highs.run()
         status = self.highs.getModelStatus()
         if status != _highs.HighsModelStatus.kOptimal:
@@ -174,9 +175,6 @@ class _DirectLP:
         sol = self.highs.getSolution()
         return True, np.asarray(sol.col_value), np.asarray(sol.row_dual), float(self.highs.getInfo().objective_function_value)
 
-
-#: how many programmes were built and solved in this process (for the benchmarks)
-COUNTERS = {"subassemblies": 0, "solves": 0}
 
 #: use the kept HiGHS models (True) or one ``linprog`` call per programme (False)
 DIRECT = _highs is not None
@@ -247,6 +245,8 @@ class _Programme:
         self._minmax: _DirectLP | None = None
         self.last_ray: np.ndarray | None = None
         self._elastic: _DirectLP | None = None
+        #: linear programmes solved on this subassembly so far
+        self.solves = 0
 
     def rhs(self, g: np.ndarray) -> np.ndarray:
         b = np.zeros(6 * len(self.free))
@@ -270,6 +270,7 @@ class _Programme:
             return Equilibrium(ok, 0.0 if ok else math.inf), None
         b = self.rhs(g)
         m = self.A.shape[0]
+        self.solves += 1
         if DIRECT:
             if self._minmax is None:
                 c = np.zeros(nvar + 1)
@@ -335,6 +336,7 @@ class _Programme:
         nvar = len(self.directions)
         m = self.A.shape[0]
         b = self.rhs(g)
+        self.solves += 1
         if DIRECT:
             if self._elastic is None:
                 cost = np.concatenate([np.zeros(nvar), np.ones(2 * m)])
@@ -403,7 +405,6 @@ def classify(bodies: Sequence[Body], contacts: Sequence[ContactPoint] | ContactA
                                preferred=_closest(DIRECTIONS, workcell_down), held=0)
     held = default_held(bodies) if held is None else held
     prog = _Programme(bodies, contacts, held)
-    COUNTERS["subassemblies"] += 1
     solved: dict[int, np.ndarray] = {}
     stable: list[tuple[np.ndarray, float]] = []
     certificates: list[np.ndarray] = []
@@ -448,7 +449,7 @@ def classify(bodies: Sequence[Body], contacts: Sequence[ContactPoint] | ContactA
         down = np.asarray(workcell_down, float)
         best = min(range(len(stable)), key=lambda k: (round(stable[k][1], 9), -float(stable[k][0] @ down)))
         preferred = best
-    return StabilityResult(kind, stable, preferred, held)
+    return StabilityResult(kind, stable, preferred, held, solves=prog.solves)
 
 
 def _index(d: np.ndarray) -> int:
