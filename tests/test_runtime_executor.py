@@ -219,3 +219,63 @@ def test_hybrid_move_pushes_with_the_wrench_along_a_free_axis() -> None:
     assert sum(f * f for f in robot.force) ** 0.5 == pytest.approx(15.0, rel=1e-6)
     assert robot.tcp.z == pytest.approx(FRAMES["assembly"].z, abs=1e-9)
     assert isinstance(ComplianceFrame("hole", None, ("tz",)), ComplianceFrame)
+
+
+def test_statuses_are_an_enum_written_as_their_text() -> None:
+    import json
+
+    from highlap_mde.runtime import Status
+
+    report = run_task(KinematicRobot(hole_offset=(0.02, 0.0, 0.0)), peg_in_hole())
+    assert report.status is Status.SEARCH_EXHAUSTED
+    assert report.outcomes[-1].status is Status.SEARCH_EXHAUSTED
+    doc = json.loads(json.dumps(report.as_dict()))
+    assert doc["status"] == "search exhausted" and doc["primitives"][0]["status"] == "ok"
+    assert type(report.as_dict()["status"]) is str
+    assert {s.value for s in Status} >= {"ok", "start", "failure", "timeout", "emergency", "destroy",
+                                          "search exhausted", "error", "limit", "not_executable"}
+
+
+def test_each_action_kind_commands_the_robot_itself() -> None:
+    from highlap_mde.runtime import Action, LocateObject, Status
+
+    @dataclasses.dataclass(frozen=True)
+    class Beep(Action):
+        """An action kind the executor has never heard of: it needs no change there."""
+
+        @property
+        def argument(self) -> str:
+            return "beep"
+
+        def command(self, robot, geometry, primitive):  # type: ignore[no-untyped-def]
+            robot.commands.append("Beep")
+            return None
+
+    task = TaskSpec("T", "PutDown", (Primitive("beep", Beep()),), frames=dict(FRAMES))
+    robot = KinematicRobot(start=FRAMES["init"])
+    out = run_task(robot, task).outcomes[0]
+    assert (out.status, out.action, out.target, out.fired) == (Status.OK, "Beep", "beep", "done")
+    assert robot.commands == ["Beep"]
+    # the base class refuses: an action kind that does not say how it commands the robot
+    task = TaskSpec("T", "PutDown", (Primitive("bare", Action()),), frames=dict(FRAMES))
+    out = run_task(KinematicRobot(), task).outcomes[0]
+    assert out.status is Status.ERROR and out.message == "'bare': unknown action Action"
+    # a refusal of the robot ends the primitive with the action's own status
+    class Blind(KinematicRobot):
+        def locate_object(self, name: str) -> Frame | None:
+            return None
+
+    task = TaskSpec("T", "PutDown", (Primitive("find", LocateObject("ghost")),), frames=dict(FRAMES))
+    out = run_task(Blind(), task).outcomes[0]
+    assert out.status is Status.ERROR and "ghost not found" in out.message
+
+
+def test_a_position_property_is_parsed_once_for_reading_and_comparing() -> None:
+    from highlap_mde.runtime.sensors import ConditionError, Position, parse_position
+
+    assert parse_position("peg_tip.z") == Position("peg_tip", "z")
+    assert parse_position("TCP") is parse_position("TCP")
+    with pytest.raises(ConditionError, match="unknown measure 'q'"):
+        parse_position("TCP.q")
+    with pytest.raises(ConditionError, match=r"S_Ip\(elbow\) is not in the vocabulary"):
+        parse_position("elbow")

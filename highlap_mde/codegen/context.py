@@ -8,7 +8,7 @@ from typing import Any
 
 from highlap_mde.codegen.pyexpr import Names, pycondition, pyfloat, pyframe, pystr, slug
 from highlap_mde.errors import CodegenError
-from highlap_mde.runtime.program import COMPUTED_FRAMES
+from highlap_mde.runtime.vocabulary import COMPUTED_FRAMES
 
 __all__ = ["PrimitiveContext", "TaskContext", "program_context", "package_name", "task_modules", "nominal_path"]
 

@@ -11,8 +11,7 @@ import re
 from typing import Any
 
 from highlap_mde.errors import CodegenError
-from highlap_mde.runtime.conditions import STATE_LITERALS, TOOL_KINDS
-from highlap_mde.runtime.program import COMPUTED_FRAMES
+from highlap_mde.runtime.vocabulary import COMPUTED_FRAMES, PYTHON_OPERATORS, STATE_LITERALS, TOOL_KINDS
 
 __all__ = ["pyfloat", "pyframe", "pystr", "pycondition", "slug", "frame_values", "Names", "comment"]
 
@@ -88,9 +87,6 @@ def _value(value: str, names: Names, where: Any) -> str:
                            "nor a number; bind it in the task or fix the condition", file, line, path) from None
 
 
-_OPS = {"eq": "==", "ne": "!=", "lt": "<", "le": "<=", "gt": ">", "ge": ">="}
-
-
 def pycondition(cond: Any, names: Names, indent: int = 4) -> str:
     """A model ``task.Condition`` as a runtime expression (``all_of(...)`` over
     comparisons such as ``Ef("gripper") >= param("epsilon")``), one term per line."""
@@ -106,7 +102,7 @@ def pycondition(cond: Any, names: Names, indent: int = 4) -> str:
         skind = sensor.kind.name
         extra = "" if sensor.name == skind else f", sensor={pystr(sensor.name)}"
         op = cond.operator.name if cond.operator is not None else "eq"
-        return f"{skind}({pystr(cond.property)}{extra}) {_OPS[op]} {_value(str(cond.value), names, cond)}"
+        return f"{skind}({pystr(cond.property)}{extra}) {PYTHON_OPERATORS[op]} {_value(str(cond.value), names, cond)}"
     if kind in ("And", "Or"):
         fn = "all_of" if kind == "And" else "any_of"
         inner = ",\n".join(pad + "    " + pycondition(o, names, indent + 4) for o in cond.operands)

@@ -9,8 +9,8 @@ A comparison is written the way Table II prints it::
 and combined with :func:`all_of` (the paper's ∧), :func:`any_of` (∨) and
 :func:`not_`. The objects are data: the executor evaluates them against the
 live readings of a :class:`~highlap_mde.runtime.robot.Robot` and can name the
-term that failed (start) or fired (goal). The vocabulary and its meaning are in
-``docs/skill-primitives.md``.
+term that failed (start) or fired (goal). The vocabulary is declared in
+:mod:`~highlap_mde.runtime.vocabulary`, its meaning in ``docs/skill-primitives.md``.
 """
 
 from __future__ import annotations
@@ -19,6 +19,8 @@ import builtins
 from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any, Protocol
+
+from highlap_mde.runtime.vocabulary import FAILURE_TERMS, OPERATORS, SENSOR_KINDS
 
 __all__ = [
     "Condition",
@@ -42,23 +44,7 @@ __all__ = [
     "St",
     "Sa",
     "Sf",
-    "SENSOR_KINDS",
-    "OPERATORS",
-    "FAILURE_TERMS",
-    "STATE_LITERALS",
-    "TOOL_KINDS",
 ]
-
-#: the sensor kinds of Definition IV.1 / section V-C
-SENSOR_KINDS = ("Ip", "Ig", "Ef", "Ep", "St", "Sa", "Sf")
-#: operator name -> the symbol Table II prints
-OPERATORS = {"eq": "=", "ne": "≠", "lt": "<", "le": "≤", "gt": ">", "ge": "≥"}
-#: (sensor kind, value) of the goal terms that mean failure (docs, Execution 3)
-FAILURE_TERMS = frozenset({("St", "TimeOut"), ("Sa", "On"), ("Sf", "On"), ("Ep", "no_peg")})
-#: the symbolic states a comparison may name
-STATE_LITERALS = frozenset({"off", "on", "interrupt", "no_peg", "TimeOk", "TimeOut", "Off", "On", "in_hole"})
-#: the tool kinds ``S_Ig(tool)`` compares with
-TOOL_KINDS = frozenset({"jaw_gripper", "multi_finger_gripper", "screw_driver"})
 
 
 @dataclass(frozen=True)

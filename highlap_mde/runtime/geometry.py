@@ -12,6 +12,7 @@ from collections.abc import Iterator
 
 from highlap_mde.runtime.pose import Frame, Vec, add, cross, dot, norm, scale, sub, unit
 from highlap_mde.runtime.program import Move, TaskSpec
+from highlap_mde.runtime.vocabulary import COMPUTED_FRAMES
 
 __all__ = ["TaskGeometry", "DEFAULTS", "SEARCH_FRAMES", "spiral"]
 
@@ -90,7 +91,7 @@ class TaskGeometry:
 
     def frame(self, name: str) -> Frame:
         """The frame ``name`` as it holds now (shifted while a search runs)."""
-        if name in ("hole_next", "approach_hole_tilt_next"):
+        if name in COMPUTED_FRAMES:
             name = "approach_hole_tilt"
         try:
             f = self.task.frames[name]
@@ -99,6 +100,16 @@ class TaskGeometry:
         if self.searching and name in SEARCH_FRAMES:
             return f.translated(self.offset)
         return f
+
+    def move_target(self, name: str, value: Frame | None) -> Frame | None:
+        """Where a Move to the frame ``name`` (numeric ``value``, None when computed)
+        goes now: a computed frame takes the search's next offset (None when the
+        search is exhausted); a search frame is shifted while a search runs."""
+        if name in COMPUTED_FRAMES:
+            return self.frame(name) if self.next_search_offset() else None
+        if value is None:
+            return self.frame(name)
+        return value.translated(self.offset) if self.searching and name in SEARCH_FRAMES else value
 
     def next_search_offset(self) -> bool:
         """Advance the search to the next spiral point within ``searcharea_xy``;

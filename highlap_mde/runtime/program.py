@@ -1,7 +1,8 @@
 """What a generated controller declares: actions, primitives, tasks.
 
-These are plain data: a skill primitive SP = <Action, Sensor, start, goal, CoC,
-CF> (paper §IV-B) as a :class:`Primitive`, a robot task as a :class:`TaskSpec`.
+A skill primitive SP = <Action, Sensor, start, goal, CoC, CF> (paper §IV-B) is a
+:class:`Primitive`, a robot task a :class:`TaskSpec`: plain data, except that each
+action kind sends itself to the robot (:meth:`Action.command`).
 Every target frame is the pose of the tool centre point in the world frame of
 the workcell (metres, unit quaternion); see ``docs/skill-primitives.md``.
 """
@@ -9,9 +10,16 @@ the workcell (metres, unit quaternion); see ``docs/skill-primitives.md``.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 from highlap_mde.runtime.conditions import Condition
 from highlap_mde.runtime.pose import IDENTITY, Frame, Vec
+from highlap_mde.runtime.report import Refusal, Status
+from highlap_mde.runtime.vocabulary import COMPLIANCE_AXES, TCP, TIP, TOOL_STATES
+
+if TYPE_CHECKING:
+    from highlap_mde.runtime.geometry import TaskGeometry
+    from highlap_mde.runtime.robot import Robot
 
 __all__ = [
     "Action",
@@ -23,29 +31,26 @@ __all__ = [
     "ComplianceFrame",
     "Primitive",
     "TaskSpec",
-    "COMPLIANCE_AXES",
-    "TCP",
-    "TIP",
-    "FRAME",
-    "COMPUTED_FRAMES",
 ]
-
-COMPLIANCE_AXES = ("tx", "ty", "tz", "rx", "ry", "rz")
-#: the centres of compliance
-TCP = "TCP"
-TIP = "Tip"
-FRAME = "Frame"
-#: frames the runtime computes instead of the task binding them
-COMPUTED_FRAMES = frozenset({"hole_next", "approach_hole_tilt_next"})
 
 
 @dataclass(frozen=True)
 class Action:
-    """The action of a primitive."""
+    """The action of a primitive. Each kind commands the robot through its own
+    :meth:`command`, the way a py_trees behaviour owns its ``update``."""
 
     @property
     def kind(self) -> str:
         return type(self).__name__
+
+    @property
+    def argument(self) -> str:
+        """What the action acts on, as a report shows it (frame, tool state, tool, object)."""
+        return ""
+
+    def command(self, robot: Robot, geometry: TaskGeometry, primitive: Primitive) -> Refusal | None:
+        """Send the action to ``robot`` (non-blocking); the reason when it cannot be sent."""
+        return Status.ERROR, f"unknown action {self.kind}"
 
 
 @dataclass(frozen=True)
@@ -60,6 +65,21 @@ class Move(Action):
     frame: Frame | None = None
     speed: float = 0.0
 
+    @property
+    def argument(self) -> str:
+        return self.target
+
+    def command(self, robot: Robot, geometry: TaskGeometry, primitive: Primitive) -> Refusal | None:
+        goal = geometry.move_target(self.target, self.frame)
+        if goal is None:
+            return Status.SEARCH_EXHAUSTED, "search exhausted"
+        self.drive(robot, goal, self.speed if self.speed > 0 else geometry.param("speed"), geometry, primitive)
+        return None
+
+    def drive(self, robot: Robot, goal: Frame, speed: float, geometry: TaskGeometry, primitive: Primitive) -> None:
+        """Start the motion to ``goal`` (world) at ``speed`` (m/s)."""
+        robot.move(goal, speed)
+
 
 @dataclass(frozen=True)
 class HybridMove(Move):
@@ -69,12 +89,28 @@ class HybridMove(Move):
 
     wrench: tuple[float, ...] = ()
 
+    def drive(self, robot: Robot, goal: Frame, speed: float, geometry: TaskGeometry, primitive: Primitive) -> None:
+        cf = primitive.cf.frame
+        if cf is None:
+            # a compliance frame without a value: the task frame it names, else the TCP now
+            cf = geometry.frame(primitive.cf.name) if primitive.cf.name else robot.read().tcp
+        coc = primitive.coc_frame if primitive.coc != TCP else IDENTITY
+        robot.hybrid_move(goal, speed, coc, cf, tuple(primitive.cf.free), tuple(self.wrench))
+
 
 @dataclass(frozen=True)
 class OperateTool(Action):
     """Switch the mounted tool: ``on`` closes the gripper (runs a screw driver)."""
 
     on: bool
+
+    @property
+    def argument(self) -> str:
+        return TOOL_STATES[self.on]
+
+    def command(self, robot: Robot, geometry: TaskGeometry, primitive: Primitive) -> Refusal | None:
+        robot.operate_tool(self.on)
+        return None
 
 
 @dataclass(frozen=True)
@@ -83,12 +119,29 @@ class ChangeTool(Action):
 
     tool: str
 
+    @property
+    def argument(self) -> str:
+        return self.tool
+
+    def command(self, robot: Robot, geometry: TaskGeometry, primitive: Primitive) -> Refusal | None:
+        robot.change_tool(self.tool)
+        return None
+
 
 @dataclass(frozen=True)
 class LocateObject(Action):
     """Yield the frame of the component ``object`` with the external position sensor."""
 
     object: str
+
+    @property
+    def argument(self) -> str:
+        return self.object
+
+    def command(self, robot: Robot, geometry: TaskGeometry, primitive: Primitive) -> Refusal | None:
+        if robot.locate_object(self.object) is None:
+            return Status.ERROR, f"object {self.object} not found"
+        return None
 
 
 @dataclass(frozen=True)

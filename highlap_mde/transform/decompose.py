@@ -43,22 +43,17 @@ from highlap_mde.errors import Diagnostic, TransformError
 from highlap_mde.model import frames
 from highlap_mde.model.metamodel import metamodel
 from highlap_mde.model.resource import location
+from highlap_mde.runtime.vocabulary import COMPUTED_FRAMES, STATE_LITERALS, TOOL_KINDS
 from highlap_mde.transform.classify import TransformWarning, oriented_ssr, real
 from highlap_mde.transform.expressions import comparisons, copy_condition
 from highlap_mde.transform.geometry import axis_segment, feature_matrix, orthonormal_to, world_points
 from highlap_mde.transform.library import load_library, template_for
 
-__all__ = ["decompose", "Binding", "BINDERS", "bind_task", "grasp_pose", "RUNTIME_FRAMES", "STATE_LITERALS",
-           "REQUIRED_PARAMETERS", "SUPPLY_FRAMES", "supply_area", "supply_layout", "supply_transform"]
+__all__ = ["decompose", "Binding", "BINDERS", "bind_task", "grasp_pose", "REQUIRED_PARAMETERS", "SUPPLY_FRAMES", "supply_area", "supply_layout", "supply_transform"]
 
 #: the parameters the binders read (the library must define them; an assembly may override them)
 REQUIRED_PARAMETERS = ("approach_offset", "depart_offset", "tilt_angle", "grasp_depth", "guard_overtravel",
                        "search_clearances", "hole_topz", "insertion_force")
-#: frame names the runtime computes (the search), never bound by the decomposition
-RUNTIME_FRAMES = frozenset({"hole_next", "approach_hole_tilt_next"})
-#: the symbolic states a comparison may name (docs/skill-primitives.md)
-STATE_LITERALS = frozenset({"off", "on", "interrupt", "no_peg", "TimeOk", "TimeOut", "Off", "On", "in_hole",
-                            "jaw_gripper", "multi_finger_gripper", "screw_driver"})
 #: the frames bound where the part is picked up (mapped to its supply pose); all others stay assembled
 SUPPLY_FRAMES = ("init", "approach_grasp", "grasp", "depart_grasp")
 _NUMBER = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
@@ -517,7 +512,7 @@ class _Binder:
                 out.wrench.extend([float(v) for v in a.wrench])
             if target in self.binding.frames:
                 out.frame = _frame(self.binding.frames[target])
-            elif target not in RUNTIME_FRAMES:
+            elif target not in COMPUTED_FRAMES:
                 file, line, path = location(pt)
                 raise TransformError(f"primitive '{pt.label}' moves to '{target}', which {task.name} "
                                      f"({_type(task)}) does not bind; bound frames: "
@@ -560,7 +555,7 @@ class _Binder:
     def check_names(self) -> None:
         """Warn about condition values that are no state, frame, parameter or number
         of the task: a typo in an edited library shows here, not on the robot."""
-        known = set(self.binding.frames) | set(self.params) | STATE_LITERALS | RUNTIME_FRAMES
+        known = set(self.binding.frames) | set(self.params) | STATE_LITERALS | set(TOOL_KINDS) | COMPUTED_FRAMES
         for sp in self.task.primitives:
             for cond in (sp.start, sp.goal):
                 for c in comparisons(cond):

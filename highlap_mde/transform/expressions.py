@@ -21,22 +21,21 @@ from collections.abc import Callable, Iterator, Mapping
 from typing import Any
 
 from highlap_mde.model.metamodel import metamodel
+from highlap_mde.runtime.vocabulary import OPERATORS, PYTHON_OPERATORS, SENSOR_KINDS
 
-__all__ = ["render", "parse", "comparisons", "map_values", "copy_condition", "OPERATORS", "ExpressionError"]
+__all__ = ["render", "parse", "comparisons", "map_values", "copy_condition", "ExpressionError"]
 
-#: operator literal -> the symbol Table II prints
-OPERATORS = {"eq": "=", "ne": "≠", "lt": "<", "le": "≤", "gt": ">", "ge": "≥"}
-_SPELLINGS = {"=": "eq", "==": "eq", "≠": "ne", "!=": "ne", "<": "lt", "≤": "le", "<=": "le",
-              ">": "gt", "≥": "ge", ">=": "ge"}
+#: every accepted spelling of an operator (Table II's symbols and Python's) -> its literal
+_SPELLINGS = {symbol: op for table in (OPERATORS, PYTHON_OPERATORS) for op, symbol in table.items()}
 _AND, _OR, _NOT = "∧", "∨", "¬"
 
 _TOKEN = re.compile(r"""
     \s*(?:
       (?P<lpar>\() | (?P<rpar>\)) |
       (?P<and>∧|&&?|\band\b) | (?P<or>∨|\|\|?|\bor\b) | (?P<not>¬|!(?!=)|\bnot\b) |
-      (?P<cmp>S_(?P<s1>\w+)\((?P<p1>[^()]*)\)|(?P<s2>Ip|Ig|Ef|Ep|St|Sa|Sf)\((?P<p2>[^()]*)\))
+      (?P<cmp>S_(?P<s1>\w+)\((?P<p1>[^()]*)\)|(?P<s2>KINDS)\((?P<p2>[^()]*)\))
         \s*(?P<op>==|!=|<=|>=|=|≠|≤|≥|<|>)\s*(?P<value>[^\s()∧∨¬&|]+)
-    )""", re.VERBOSE)
+    )""".replace("KINDS", "|".join(SENSOR_KINDS)), re.VERBOSE)
 
 
 class ExpressionError(ValueError):
