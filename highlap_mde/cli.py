@@ -50,9 +50,9 @@ Command = tuple[str, str, Callable[[argparse.ArgumentParser], None], Callable[[a
 
 
 def _commands() -> list[Command]:
-    from highlap_mde.commands import classify, decompose, generate, plan, run, simulate, validate
+    from highlap_mde.commands import classify, decompose, examples, generate, plan, run, simulate, validate
 
-    return [m.COMMAND for m in (validate, plan, classify, decompose, generate, simulate, run)]
+    return [m.COMMAND for m in (validate, plan, classify, decompose, generate, simulate, run, examples)]
 
 
 COMMANDS = _commands

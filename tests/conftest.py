@@ -4,6 +4,8 @@
 * ``emf``: the Java Eclipse EMF round-trip program (``tests/emf/EmfRoundTrip.java``),
   compiled once per session; skips when no JDK or no EMF jars are installed, and
   fails instead under ``CI=true``.
+* ``graphviz``: the path of Graphviz's ``dot``; skips when it is not installed, and
+  fails instead under ``CI=true``.
 * ``model_diff``: the structural comparator of two models
   (:func:`emf.support.model_difference`).
 
@@ -19,7 +21,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import pytest
-from emf.support import EMF_JARS, EMF_SOURCE, REPO, EmfTool, model_difference, skip_or_fail
+from emf.support import EMF_JARS, EMF_SOURCE, REPO, EmfTool, model_difference, skip_or_fail, system_tool
 
 
 @pytest.fixture(scope="session")
@@ -45,6 +47,12 @@ def emf(tmp_path_factory: pytest.TempPathFactory) -> EmfTool:
     if proc.returncode != 0:
         pytest.fail(f"compiling {EMF_SOURCE.name} failed:\n{proc.stdout}{proc.stderr}", pytrace=False)
     return EmfTool(java, os.pathsep.join([str(classes), classpath]))
+
+
+@pytest.fixture(scope="session")
+def graphviz() -> str:
+    """Graphviz's ``dot`` (Debian package ``graphviz``), which draws every SVG."""
+    return system_tool("dot", "graphviz", "draw the SVG diagrams")
 
 
 @pytest.fixture(scope="session")

@@ -110,7 +110,7 @@ def test_unreadable_input(target: str, tmp_path: Path, capsys: pytest.CaptureFix
     assert "cannot read the model" in d["message"]
 
 
-@pytest.mark.parametrize("name", [n for n in SUBCOMMANDS if n != "validate"])
+@pytest.mark.parametrize("name", [n for n in SUBCOMMANDS if n not in ("validate", "examples")])
 def test_other_subcommands_fail_cleanly_on_a_missing_model(name: str, tmp_path: Path,
                                                           capsys: pytest.CaptureFixture[str]) -> None:
     code, out, err = run(capsys, name, "--json", str(tmp_path / "missing.assembly.xmi"),

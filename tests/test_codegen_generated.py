@@ -3,6 +3,7 @@ examples today: regenerate into a temporary folder and compare every byte."""
 
 from __future__ import annotations
 
+import json
 import re
 import shutil
 import subprocess
@@ -10,10 +11,12 @@ import sys
 from pathlib import Path
 
 import pytest
+from emf.support import in_ci
 
 from highlap_mde.cli import main
 from highlap_mde.codegen import generate
 from highlap_mde.codegen.builtin import DEFAULT_TARGETS
+from highlap_mde.codegen.engine import MANIFEST
 
 ROOT = Path(__file__).resolve().parents[1]
 GENERATED = ROOT / "generated"
@@ -48,16 +51,30 @@ def _svg_version(data: bytes) -> str:
     return m.group(1).decode() if m else ""
 
 
+def _without(manifest: bytes, names: list[str]) -> bytes:
+    """The generation record ``manifest`` without the entries of ``names``."""
+    doc = json.loads(manifest)
+    for n in names:
+        doc["files"].pop(n, None)
+    return (json.dumps(doc, indent=1, sort_keys=True) + "\n").encode()
+
+
 @pytest.mark.skipif(not _planner_available(), reason="the planner (highlap_mde.planning.plan) is not built yet")
 @pytest.mark.parametrize("name", EXAMPLES)
 def test_committed_output_does_not_drift(name: str, tmp_path: Path) -> None:
+    if shutil.which("dot") is None and in_ci():
+        pytest.fail("Graphviz 'dot' is not on PATH: the committed SVGs cannot be checked (CI=true: install graphviz)",
+                    pytrace=False)
     out = regenerate(name, tmp_path)
     for folder in (name, "metamodel"):
         fresh, committed = _tree(out / folder), _tree(GENERATED / folder)
-        for svg in [k for k in committed if k.endswith(".svg")]:
-            if svg not in fresh and shutil.which("dot") is None:
-                del committed[svg]  # no graphviz here: the DOT is compared, the SVG cannot be made
-            elif svg in fresh and _svg_version(fresh[svg]) != _svg_version(committed[svg]):
+        unmade = [k for k in committed if k.endswith(".svg") and k not in fresh and shutil.which("dot") is None]
+        for svg in unmade:
+            del committed[svg]  # no graphviz here: the DOT is compared, the SVG cannot be made
+        if unmade and MANIFEST in committed:
+            committed[MANIFEST] = _without(committed[MANIFEST], unmade)
+        for svg in [k for k in committed if k.endswith(".svg") and k in fresh]:
+            if _svg_version(fresh[svg]) != _svg_version(committed[svg]):
                 del fresh[svg], committed[svg]  # another graphviz lays out differently: compare the DOT only
         assert sorted(fresh) == sorted(committed), f"generated/{folder}: the file set differs; regenerate"
         drifted = [k for k in fresh if fresh[k] != committed[k]]

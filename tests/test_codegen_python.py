@@ -139,8 +139,11 @@ def test_class_diagram_of_the_metamodel(tmp_path: Path) -> None:
     assert 'task.RobotTask *-- "[0..*]" task.SkillPrimitive : primitives' in puml
     dot = (tmp_path / "out" / "metamodel" / "metamodel.dot").read_text()
     assert '"task.SkillPrimitive" -> "task.PrimitiveSpec" [arrowhead=empty];' in dot
-    if shutil.which("dot"):
-        assert (tmp_path / "out" / "metamodel" / "metamodel.svg").read_text().lstrip().startswith("<?xml")
+
+
+def test_class_diagram_svg_with_graphviz(tmp_path: Path, graphviz: str) -> None:
+    generate(save_program(tmp_path), tmp_path / "out", ["class_diagram"])
+    assert (tmp_path / "out" / "metamodel" / "metamodel.svg").read_text().lstrip().startswith("<?xml")
 
 
 def test_cli_json_and_refusal(demo: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -186,3 +189,17 @@ def test_a_refusal_in_one_folder_writes_nothing_in_another(demo: Path) -> None:
     with pytest.raises(CodegenError, match="edited by hand"):
         generate(demo / "demo.tasks.xmi", demo / "out", ["python_controller", "class_diagram"])
     assert '"epsilon": 2.0' in (demo / "out" / "demo" / "t01_rt_1.py").read_text()
+
+
+def test_cli_default_output_is_highlap_out_never_generated(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                           capsys: pytest.CaptureFixture[str]) -> None:
+    tasks = save_program(tmp_path / "models")
+    work = tmp_path / "work"
+    (work / "generated" / "demo").mkdir(parents=True)
+    committed = work / "generated" / "demo" / "controller.py"
+    committed.write_text("# committed output\n")
+    monkeypatch.chdir(work)
+    assert main(["generate", str(tasks)]) == 0
+    assert committed.read_text() == "# committed output\n"
+    assert (work / "highlap-out" / "demo" / "generated" / "demo" / "controller.py").is_file()
+    assert "highlap-out/demo/generated" in capsys.readouterr().err

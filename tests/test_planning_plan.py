@@ -309,8 +309,12 @@ def test_cli_plan_json(tmp_path, capsys):
     assert set(first) >= {"parent", "active", "passive", "ssr", "lds", "depart", "stability", "node_cost", "arc_cost"}
     for suffix in (".andor.xmi", ".plan.txt", ".andor.dot"):
         assert (tmp_path / f"motor{suffix}").is_file()
-    if shutil.which("dot"):
-        assert (tmp_path / "motor.andor.svg").read_text().lstrip().startswith("<?xml")
+
+
+def test_cli_plan_draws_the_svg_with_graphviz(tmp_path, capsys, graphviz):
+    code, _, err = run_cli(["plan", str(MOTOR), "-o", str(tmp_path)], capsys)
+    assert code == 0, err
+    assert (tmp_path / "motor.andor.svg").read_text().lstrip().startswith("<?xml")
 
 
 def test_cli_bad_model_writes_nothing(tmp_path, capsys):

@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from highlap_mde.cli import Log, Outcome, UsageError
+from highlap_mde.commands._common import output_dir
 
 NAME = "generate"
 HELP = "generate Python controllers and validation tests from a task model"
@@ -13,8 +14,9 @@ HELP = "generate Python controllers and validation tests from a task model"
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("model", metavar="TASKS", nargs="?", help="the task model (*.tasks.xmi)")
-    parser.add_argument("-o", "--output", metavar="DIR", default="generated",
-                        help="the folder that receives <program>/ (default: generated)")
+    parser.add_argument("-o", "--output", metavar="DIR",
+                        help="the folder that receives <program>/ (default: ./highlap-out/<name>/generated, "
+                             "where 'highlap run' puts it; never the committed generated/)")
     parser.add_argument("--target", dest="targets", metavar="NAME", action="append",
                         help="a target to generate (repeatable; default: python_controller, validation_tests, "
                              "task_report, andor_dot, highlap_text); see --list-targets")
@@ -35,8 +37,9 @@ def run(args: argparse.Namespace, log: Log) -> Outcome:
     unknown = [t for t in args.targets or () if t not in targets()]
     if unknown:
         raise UsageError(f"unknown target(s) {', '.join(unknown)}; the targets are: {', '.join(targets())}")
-    log(f"highlap generate: {args.model} -> {args.output}")
-    result = generate(Path(args.model), Path(args.output), args.targets, force=args.force)
+    out = Path(args.output) if args.output else output_dir(args.model, None) / "generated"
+    log(f"highlap generate: {args.model} -> {out}")
+    result = generate(Path(args.model), out, args.targets, force=args.force)
     doc = result.as_dict()
     text = (f"{len(doc['files'])} file(s): {doc['written']} written, {doc['unchanged']} unchanged, "
             f"{doc['removed']} removed")

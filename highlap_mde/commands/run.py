@@ -61,6 +61,8 @@ def run(args: argparse.Namespace, log: Log) -> Outcome:
     record("validate+plan", planned, time.perf_counter() - t,
            f"{doc['nodes']} nodes, {doc['hyperarcs']} hyperarcs, {doc['plans']} plans, "
            f"best plan of {len(doc['best_plan'])} steps")
+    if doc.get("note"):
+        lines.append(f"plan: {doc['note']}")  # e.g. no Graphviz: no SVG
     andor = out / f"{name}.andor.xmi"
 
     t = time.perf_counter()

@@ -18,7 +18,7 @@ from typing import Any
 import pytest
 from pyecore.ecore import EObject, EProxy
 
-__all__ = ["REPO", "EMF_SOURCE", "EMF_JARS", "in_ci", "skip_or_fail", "EmfResult", "EmfTool",
+__all__ = ["REPO", "EMF_SOURCE", "EMF_JARS", "in_ci", "skip_or_fail", "system_tool", "EmfResult", "EmfTool",
            "element_path", "model_difference"]
 
 REPO = Path(__file__).resolve().parents[2]
@@ -37,6 +37,17 @@ def skip_or_fail(reason: str) -> None:
     if in_ci():
         pytest.fail(f"{reason} (CI=true: this test must run, not skip)", pytrace=False)
     pytest.skip(reason)
+
+
+def system_tool(program: str, package: str, purpose: str) -> str:
+    """The path of ``program`` on PATH; else skip (fail under CI) naming the Debian ``package``."""
+    import shutil
+
+    found = shutil.which(program)
+    if found is None:
+        skip_or_fail(f"'{program}' is not on PATH: install Debian's {package} to {purpose}")
+    assert found is not None
+    return found
 
 
 
