@@ -17,7 +17,8 @@ that hold every other body in equilibrium of force and torque:
 
 The programme minimises the largest normal force ``t`` (so its optimum is the
 *found* force of the orientation, in newtons) and is solved by HiGHS through
-``scipy.optimize.linprog``. The stable set of gravity vectors is a convex cone (the
+``highspy`` (one kept model per subassembly; ``scipy.optimize.linprog`` is the
+reference the tests compare it with). The stable set of gravity vectors is a convex cone (the
 projection of a polyhedral cone), so a direction that is a non-negative
 combination of directions already proven stable is stable too, with the combined
 forces as its equilibrium; this saves most programmes for the 26 directions.
@@ -32,17 +33,16 @@ from __future__ import annotations
 
 import itertools
 import math
+import os
+import sys
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any, cast
 
+import highspy
 import numpy as np
 import scipy.sparse as sparse
 from scipy.optimize import linprog
-
-try:  # HiGHS itself, as bundled with scipy: one model per subassembly, warm-started per direction
-    import scipy.optimize._highspy._core as _highs
-except Exception:  # pragma: no cover - a scipy without the binding falls back to linprog
-    _highs = None
 
 __all__ = ["Body", "ContactPoint", "ContactArrays", "Equilibrium", "StabilityResult", "DIRECTIONS", "equilibrium", "classify"]
 
@@ -130,6 +130,26 @@ class StabilityResult:
         return len(self.stable) / len(DIRECTIONS)
 
 
+def _quiet_highs() -> highspy.Highs:
+    """A HiGHS instance that prints nothing.
+
+    ``highspy.Highs()`` already calls into HiGHS (it installs its callback hook)
+    before any option can be set, and HiGHS then writes its banner to the process's
+    standard output, which would corrupt ``highlap plan --json``: the instance is made
+    with file descriptor 1 pointed at the null device."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, "wb") as null:
+            os.dup2(null.fileno(), 1)
+            h = highspy.Highs()
+            h.setOptionValue("output_flag", False)
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+    return h
+
+
 class _DirectLP:
     """A HiGHS model kept across solves: only the equality right-hand sides change.
 
@@ -138,12 +158,11 @@ class _DirectLP:
 
     def __init__(self, cost: np.ndarray, A: np.ndarray, row_lo: np.ndarray, row_hi: np.ndarray,
                  col_lo: np.ndarray, col_hi: np.ndarray) -> None:
-        assert _highs is not None
         M = sparse.csc_matrix(A)
-        lp = _highs.HighsLp()
+        lp = highspy.HighsLp()
         lp.num_col_, lp.num_row_ = A.shape[1], A.shape[0]
         lp.a_matrix_.num_col_, lp.a_matrix_.num_row_ = A.shape[1], A.shape[0]
-        lp.a_matrix_.format_ = _highs.MatrixFormat.kColwise
+        lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
         lp.col_cost_ = cost
         lp.col_lower_ = col_lo
         lp.col_upper_ = col_hi
@@ -152,8 +171,7 @@ class _DirectLP:
         lp.a_matrix_.start_ = M.indptr
         lp.a_matrix_.index_ = M.indices
         lp.a_matrix_.value_ = M.data
-        self.highs = _highs._Highs()
-        self.highs.setOptionValue("output_flag", False)
+        self.highs = _quiet_highs()
         self.highs.setOptionValue("presolve", "off")  # keep the basis between right-hand sides
         self.highs.passModel(lp)
 
@@ -165,10 +183,11 @@ class _DirectLP:
             self.highs.changeRowBounds(i, v, v)
         self.highs.run()
         status = self.highs.getModelStatus()
-        if status != _highs.HighsModelStatus.kOptimal:
+        if status != highspy.HighsModelStatus.kOptimal:
             ray = np.zeros(0)
-            if status == _highs.HighsModelStatus.kInfeasible:
-                _, has_ray, values = self.highs.getDualRay()
+            if status == highspy.HighsModelStatus.kInfeasible:
+                # in the binding, missing from highspy's type stubs
+                _, has_ray, values = cast(Any, self.highs).getDualRay()
                 if has_ray:
                     ray = np.asarray(values, float)
             return False, np.zeros(0), ray, math.inf
@@ -176,8 +195,9 @@ class _DirectLP:
         return True, np.asarray(sol.col_value), np.asarray(sol.row_dual), float(self.highs.getInfo().objective_function_value)
 
 
-#: use the kept HiGHS models (True) or one ``linprog`` call per programme (False)
-DIRECT = _highs is not None
+#: use the kept HiGHS models (True) or one ``linprog`` call per programme (False: the
+#: reference the tests compare the kept models with)
+DIRECT = True
 
 
 def _tangents(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
