@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from highlap_mde.errors import Diagnostic
+from highlap_mde.geometry.polygon import clip_convex, convex_hull
 from highlap_mde.model.frames import to_matrix, world_matrix
 from highlap_mde.model.resource import location
 
@@ -102,46 +103,6 @@ def _outline(feature: Any) -> np.ndarray | None:
     return None
 
 
-def _clip(subject: np.ndarray, clip: np.ndarray) -> np.ndarray:
-    """Sutherland-Hodgman: the intersection of two convex polygons (counter-clockwise)."""
-
-    def ccw(poly: np.ndarray) -> np.ndarray:
-        x, y = poly[:, 0], poly[:, 1]
-        area = 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
-        return poly if area >= 0 else poly[::-1]
-
-    out = list(ccw(subject))
-    clip = ccw(clip)
-    for i in range(len(clip)):
-        a, b = clip[i], clip[(i + 1) % len(clip)]
-        edge = b - a
-
-        def inside(p: np.ndarray, a: np.ndarray = a, edge: np.ndarray = edge) -> bool:
-            return bool(edge[0] * (p[1] - a[1]) - edge[1] * (p[0] - a[0]) >= -1e-12)
-
-        src, out = out, []
-        for j in range(len(src)):
-            cur, prev = src[j], src[j - 1]
-            if inside(cur):
-                if not inside(prev):
-                    out.append(_cross_point(prev, cur, a, b))
-                out.append(cur)
-            elif inside(prev):
-                out.append(_cross_point(prev, cur, a, b))
-        if not out:
-            return np.zeros((0, 2))
-    return np.array(out)
-
-
-def _cross_point(p1: np.ndarray, p2: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    d1, d2 = p2 - p1, b - a
-    den = d1[0] * d2[1] - d1[1] * d2[0]
-    if abs(den) < 1e-18:
-        return np.asarray(p2, float)
-    t = ((a[0] - p1[0]) * d2[1] - (a[1] - p1[1]) * d2[0]) / den
-    return np.asarray(p1 + t * d1, float)
-
-
 def _footprint(feature: Any, Mp: np.ndarray) -> np.ndarray | None:
     """The convex hull (k, 2) of the facets of the feature's solid that lie in the face's
     plane with its outward normal, in the coordinates of the frame ``Mp``; None when the
@@ -161,26 +122,7 @@ def _footprint(feature: Any, Mp: np.ndarray) -> np.ndarray | None:
         return None
     pts = tri[sel].reshape(-1, 3)
     local = (np.linalg.inv(Mp) @ np.vstack([pts.T, np.ones(len(pts))]))[:2].T
-    return _hull2(local)
-
-
-def _hull2(pts: np.ndarray) -> np.ndarray:
-    """Andrew's monotone chain: the convex hull of 2-D points, counter-clockwise."""
-    P = sorted({(round(float(x), 12), round(float(y), 12)) for x, y in pts})
-    if len(P) < 3:
-        return np.array(P, float).reshape(-1, 2)
-
-    def half(points: list[tuple[float, float]]) -> list[tuple[float, float]]:
-        out: list[tuple[float, float]] = []
-        for p in points:
-            while len(out) >= 2 and ((out[-1][0] - out[-2][0]) * (p[1] - out[-2][1])
-                                     - (out[-1][1] - out[-2][1]) * (p[0] - out[-2][0])) <= 0:
-                out.pop()
-            out.append(p)
-        return out
-
-    lower, upper = half(P), half(P[::-1])
-    return np.array(lower[:-1] + upper[:-1], float)
+    return convex_hull(local)
 
 
 def _against(ssr: Any, relation: Any) -> list[Contact]:
@@ -199,7 +141,7 @@ def _against(ssr: Any, relation: Any) -> list[Contact]:
     else:
         oq_in_p = None
     if op is not None and oq_in_p is not None:
-        region2 = _clip(op, oq_in_p)
+        region2 = clip_convex(op, oq_in_p)
         if len(region2) == 0:
             notes.append("the outlines of the two faces do not overlap")
             region2 = op
@@ -214,7 +156,7 @@ def _against(ssr: Any, relation: Any) -> list[Contact]:
     for feature in (fp, fq):
         foot = _footprint(feature, Mp)
         if foot is not None and len(foot) >= 3 and len(region2) >= 3:
-            clipped = _clip(region2, foot)
+            clipped = clip_convex(region2, foot)
             if len(clipped) >= 3:
                 region2 = clipped
     region = (Mp @ np.vstack([region2.T, np.zeros(len(region2)), np.ones(len(region2))]))[:3].T

@@ -77,6 +77,13 @@ import trimesh
 from manifold3d import Manifold, Mesh64
 
 from highlap_mde.errors import ModelError
+from highlap_mde.geometry.polygon import (
+    clip_half_plane,
+    convex_hull,
+    hull_area,
+    perpendicular_basis,
+    signed_area,
+)
 from highlap_mde.model.frames import rigidity_error, to_matrix
 from highlap_mde.model.resource import location
 
@@ -163,14 +170,20 @@ def _fail(obj: Any, message: str) -> ModelError:
     return ModelError(message, file, line, path)
 
 
-def _frame_matrix(solid: Any) -> np.ndarray:
-    frame = getattr(solid, "frame", None)
+def _rigid_matrix(frame: Any, fix: str) -> np.ndarray:
+    """The 4x4 matrix of a model ``Frame`` (the identity when there is none); a frame
+    that is not a proper rigid transform is a located error ending in ``fix``."""
     if frame is None:
         return np.eye(4)
     why = rigidity_error(frame)
     if why is not None:
-        raise _fail(frame, f"{why}; give the solid a proper rigid frame")
+        raise _fail(frame, f"{why}; {fix}")
     return to_matrix(frame)
+
+
+def _frame_matrix(solid: Any) -> np.ndarray:
+    """A solid's frame in its parent solid (or, at the top, in the base frame B_i)."""
+    return _rigid_matrix(getattr(solid, "frame", None), "give the solid a proper rigid frame")
 
 
 def _positive(obj: Any, names: Iterable[str]) -> None:
@@ -218,39 +231,6 @@ def _prism_manifold(polygon: list[tuple[float, float]], length: float) -> Manifo
     if m.is_empty():  # cannot happen for a valid polygon; guards the construction
         raise ValueError(f"prism construction failed: {m.status()}")
     return m
-
-
-def _clip(poly: np.ndarray, n: np.ndarray, off: float) -> np.ndarray:
-    """The part of a convex 2D polygon where n . x >= off (Sutherland-Hodgman)."""
-    m = len(poly)
-    if m == 0:
-        return poly
-    nx, ny = float(n[0]), float(n[1])
-    pts = poly.tolist()
-    dist = [nx * x + ny * y - off for x, y in pts]
-    if min(dist) >= 0.0:
-        return poly
-    if max(dist) <= 0.0:
-        return poly[:0]
-    out: list[list[float]] = []
-    for i in range(m):
-        j = (i + 1) % m
-        di, dj = dist[i], dist[j]
-        if di >= 0.0:
-            out.append(pts[i])
-        if (di >= 0.0) != (dj >= 0.0):
-            t = di / (di - dj)
-            (xi, yi), (xj, yj) = pts[i], pts[j]
-            out.append([xi + t * (xj - xi), yi + t * (yj - yi)])
-    return np.array(out) if len(out) >= 3 else poly[:0]
-
-
-def _area(poly: np.ndarray) -> float:
-    """Signed area of a 2D polygon (positive counter-clockwise)."""
-    if len(poly) < 3:
-        return 0.0
-    x, y = poly[:, 0], poly[:, 1]
-    return float(0.5 * (np.dot(x[:-1], y[1:]) - np.dot(y[:-1], x[1:]) + x[-1] * y[0] - y[-1] * x[0]))
 
 
 @dataclass
@@ -416,13 +396,8 @@ def _base_key(component: Any) -> tuple[float, ...]:
 
 
 def _base_matrix(component: Any) -> np.ndarray:
-    base = component.base
-    if base is None:
-        return np.eye(4)
-    why = rigidity_error(base)
-    if why is not None:
-        raise _fail(base, f"{why}; give the component a proper base frame")
-    return to_matrix(base)
+    """The component's base frame B_i in the world frame of the assembled product."""
+    return _rigid_matrix(component.base, "give the component a proper base frame")
 
 
 def _placed(mesh: trimesh.Trimesh, M: np.ndarray) -> trimesh.Trimesh:
@@ -540,9 +515,9 @@ def _cross_section(cutter: _Built) -> float:
     if prism is None:
         return _volume(cutter.manifold) ** (2.0 / 3.0)
     d = prism[0]
-    u, v = _basis(d)
+    u, v = perpendicular_basis(d)
     verts = _vertices(cutter.manifold)
-    return _hull_area(np.column_stack([verts @ u, verts @ v]))
+    return hull_area(np.column_stack([verts @ u, verts @ v]))
 
 
 def _prism(cutter: _Built) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
@@ -558,52 +533,14 @@ def _find_prism(cutter: _Built) -> tuple[np.ndarray, np.ndarray, np.ndarray] | N
     vol = _volume(cutter.manifold)
     for axis in cutter.prism_axes:
         d = axis / np.linalg.norm(axis)
-        u, v = _basis(d)
+        u, v = perpendicular_basis(d)
         s = verts @ d
         pts = np.column_stack([verts @ u, verts @ v])
-        area = _hull_area(pts)
+        area = hull_area(pts)
         if abs(area * (s.max() - s.min()) - vol) <= 1e-4 * vol:
             centre = verts.mean(axis=0)
             return d, np.array([s.min(), s.max()]), centre
     return None
-
-
-def _basis(d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    a = np.array([1.0, 0.0, 0.0]) if abs(d[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    u = np.cross(d, a)
-    u /= np.linalg.norm(u)
-    v = np.cross(d, u)
-    return u, v
-
-
-def _hull_2d(pts: np.ndarray) -> np.ndarray:
-    """Counter-clockwise convex hull of 2D points (monotone chain), collinear points dropped."""
-    P = sorted({(round(float(x), 12), round(float(y), 12)) for x, y in pts})
-    if len(P) < 3:
-        return np.array(P)
-
-    def cross(o: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
-    lower: list[tuple[float, float]] = []
-    for p in P:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 1e-18:
-            lower.pop()
-        lower.append(p)
-    upper: list[tuple[float, float]] = []
-    for p in reversed(P):
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 1e-18:
-            upper.pop()
-        upper.append(p)
-    return np.array(lower[:-1] + upper[:-1])
-
-
-def _hull_area(pts: np.ndarray) -> float:
-    h = _hull_2d(pts)
-    if len(h) < 3:
-        return 0.0
-    x, y = h[:, 0], h[:, 1]
-    return float(0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
 
 
 def _cells(piece: Manifold, hits: list[_Built]) -> list[Manifold]:
@@ -659,9 +596,9 @@ def _convex_minus(piece: Manifold, cutter: _Built) -> list[Manifold]:
         mid = mid.trim_by_plane((-d).tolist(), float(-s1))
     if _volume(mid) <= _EMPTY_VOLUME:
         return out
-    u, v = _basis(d)
+    u, v = perpendicular_basis(d)
     verts = _vertices(cutter.manifold)
-    poly = _hull_2d(np.column_stack([verts @ u, verts @ v]))
+    poly = convex_hull(np.column_stack([verts @ u, verts @ v]))
     section = _prism_section(mid, d, u, v)
     if section is not None:
         return out + _wedges_2d(section, poly, u, v, d)
@@ -701,9 +638,9 @@ def _prism_section(m: Manifold, d: np.ndarray, u: np.ndarray,
     tol = 1e-9 * max(1.0, float(np.abs(verts).max()))
     if hi - lo <= tol or not np.all((np.abs(s - lo) <= tol) | (np.abs(s - hi) <= tol)):
         return None
-    poly = _hull_2d(np.column_stack([verts @ u, verts @ v]))
+    poly = convex_hull(np.column_stack([verts @ u, verts @ v]))
     vol = _volume(m)
-    if len(poly) < 3 or abs(_area(poly) * (hi - lo) - vol) > 1e-7 * vol:
+    if len(poly) < 3 or abs(signed_area(poly) * (hi - lo) - vol) > 1e-7 * vol:
         return None
     return poly, lo, hi
 
@@ -723,10 +660,10 @@ def _wedges_2d(section: tuple[np.ndarray, float, float], hole: np.ndarray, u: np
     n1s, n2s, n3s = rot(a2), -rot(b2), -rot(b2 - a2)
     out: list[Manifold] = []
     for k in range(len(hole)):
-        w = _clip(poly, n3s[k], float(n3s[k] @ hole[k]))
-        w = _clip(w, n1s[k], float(n1s[k] @ c))
-        w = _clip(w, n2s[k], float(n2s[k] @ c))
-        if _area(w) * (hi - lo) <= _EMPTY_VOLUME:
+        w = clip_half_plane(poly, n3s[k], hole[k])
+        w = clip_half_plane(w, n1s[k], c)
+        w = clip_half_plane(w, n2s[k], c)
+        if signed_area(w) * (hi - lo) <= _EMPTY_VOLUME:
             continue
         m = _extrude(w, u, v, d, lo, hi)
         if _volume(m) > _EMPTY_VOLUME:

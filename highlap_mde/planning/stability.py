@@ -44,6 +44,8 @@ import numpy as np
 import scipy.sparse as sparse
 from scipy.optimize import linprog
 
+from highlap_mde.geometry.polygon import perpendicular_basis
+
 __all__ = ["Body", "ContactPoint", "ContactArrays", "Equilibrium", "StabilityResult", "DIRECTIONS", "equilibrium", "classify"]
 
 
@@ -200,13 +202,6 @@ class _DirectLP:
 DIRECT = True
 
 
-def _tangents(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    a = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    t1 = np.cross(n, a)
-    t1 /= np.linalg.norm(t1)
-    return t1, np.cross(n, t1)
-
-
 class _Programme:
     """The constraint matrix of one subassembly, built once for all gravity directions."""
 
@@ -220,10 +215,7 @@ class _Programme:
         row[free] = np.arange(len(free))
         k = len(c.p)
         normals = c.normals / np.maximum(np.linalg.norm(c.normals, axis=1, keepdims=True), 1e-300)
-        helper = np.where(np.abs(normals[:, :1]) < 0.9, np.array([[1.0, 0, 0]]), np.array([[0, 1.0, 0]]))
-        t1 = np.cross(normals, helper)
-        t1 /= np.maximum(np.linalg.norm(t1, axis=1, keepdims=True), 1e-300)
-        t2 = np.cross(normals, t1)
+        t1, t2 = perpendicular_basis(normals)
         fr = np.nonzero(c.mu > 0)[0]
         nf = np.nonzero(c.mu <= 0)[0]
         at = np.nonzero(c.attached)[0]

@@ -40,13 +40,14 @@ import numpy as np
 
 from highlap_mde._resources import data_dir
 from highlap_mde.errors import Diagnostic, TransformError
+from highlap_mde.geometry.polygon import orthonormal_to
 from highlap_mde.model import frames
 from highlap_mde.model.metamodel import metamodel
 from highlap_mde.model.resource import location
 from highlap_mde.runtime.vocabulary import COMPUTED_FRAMES, STATE_LITERALS, TOOL_KINDS
 from highlap_mde.transform.classify import TransformWarning, oriented_ssr, real
 from highlap_mde.transform.expressions import comparisons, copy_condition
-from highlap_mde.transform.geometry import axis_segment, feature_matrix, orthonormal_to, world_points
+from highlap_mde.transform.geometry import axis_segment, feature_matrix, world_points
 from highlap_mde.transform.library import load_library, template_for
 
 __all__ = ["decompose", "Binding", "BINDERS", "bind_task", "grasp_pose", "REQUIRED_PARAMETERS", "SUPPLY_FRAMES", "supply_area", "supply_layout", "supply_transform"]

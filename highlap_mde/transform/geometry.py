@@ -14,7 +14,7 @@ import numpy as np
 
 from highlap_mde.model import frames
 
-__all__ = ["local_points", "world_points", "feature_matrix", "axis_segment", "orthonormal_to"]
+__all__ = ["local_points", "world_points", "feature_matrix", "axis_segment"]
 
 
 def _box_corners(hx: float, hy: float, hz: float) -> np.ndarray:
@@ -86,12 +86,3 @@ def axis_segment(feature: Any) -> tuple[np.ndarray, np.ndarray]:
         return origin - length * z, origin.copy()
     return origin.copy(), origin + length * z
 
-
-def orthonormal_to(d: np.ndarray, hint: np.ndarray | None = None) -> np.ndarray:
-    """A unit vector normal to ``d``: ``hint`` made normal when it is not parallel, else a fixed choice."""
-    for candidate in ([hint] if hint is not None else []) + [np.array([1.0, 0, 0]), np.array([0, 1.0, 0])]:
-        v = candidate - (candidate @ d) * d
-        n = np.linalg.norm(v)
-        if n > 1e-6:
-            return np.asarray(v / n)
-    raise ValueError("no vector normal to d")  # unreachable for a unit d
