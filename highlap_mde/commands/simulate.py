@@ -1,23 +1,202 @@
-"""``highlap simulate``: run generated controllers on the pybullet workcell with a wrist force/torque sensor."""
+"""``highlap simulate``: run the generated controllers on the pybullet workcell and report.
+
+``highlap simulate TASKS|GENERATED_DIR [--task N] [--seed N] [--noise MM,DEG]
+[--locate-noise MM] [--frames DIR] [--video FILE] [--gui] [--backend NAME] [-o DIR] [--json]``
+
+The input is a generated controller package (a folder written by ``highlap
+generate``) or a task model, which is first generated into a temporary folder;
+either way the package's own ``run(robot)`` runs, not a re-reading of the task
+model. Writes ``report.json``, ``report.html``, ``plots/`` and ``frames/`` into
+``-o DIR`` (default ``highlap-out/<name>/sim/``). Exit 0 only when every task is
+ok and every part in place; 1 with the failing primitive, its status and the
+condition that fired.
+"""
 
 from __future__ import annotations
 
 import argparse
+import importlib
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any
 
-from highlap_mde.cli import Log, Outcome
-from highlap_mde.commands._common import not_built
+from highlap_mde.cli import Log, Outcome, UsageError
+from highlap_mde.commands._common import model_name
+from highlap_mde.errors import SimulationError
+from highlap_mde.runtime.robot import Robot
+from highlap_mde.simreport.pictures import VIDEO_SUFFIXES, mp4_available
+from highlap_mde.simreport.program import Program, find_program_folder, load_program
+from highlap_mde.simreport.recorder import Activity
+from highlap_mde.simreport.scene import Scene
+from highlap_mde.simreport.simulate import SimulationResult, SimulationSettings, simulate
 
 NAME = "simulate"
-HELP = "(not built yet) run generated controllers on the pybullet workcell with a wrist force/torque sensor"
+HELP = ("run generated controllers on the pybullet workcell with a wrist force/torque sensor; "
+        "writes report.json/.html, plots and keyframes into -o DIR (default ./highlap-out/<name>/sim/)")
+
+BACKENDS = ("workcell", "kinematic")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("model", metavar="MODEL", help="the input model file")
-    parser.add_argument("-o", "--output", metavar="DIR", help="the output folder")
+    parser.add_argument("model", metavar="TASKS|GENERATED_DIR",
+                        help="a task model (*.tasks.xmi) or a folder written by 'highlap generate'")
+    parser.add_argument("-o", "--output", metavar="DIR",
+                        help="the report folder (default: ./highlap-out/<name>/sim/)")
+    parser.add_argument("--task", type=int, metavar="N", help="run task N (1-based) alone, from its start state")
+    parser.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the feeder and locate noise")
+    parser.add_argument("--noise", metavar="MM,DEG", default="0,0",
+                        help="feeder noise: each supplied part's start pose moved by up to ±MM and turned "
+                             "by up to ±DEG (uniform, seeded)")
+    parser.add_argument("--locate-noise", type=float, default=0.0, metavar="MM",
+                        help="standard deviation of the camera's LocateObject position noise (mm)")
+    parser.add_argument("--frames", metavar="DIR", help="where the keyframes go (default: <output>/frames)")
+    parser.add_argument("--video", metavar="FILE", help="write a video of the run (.gif, or .mp4 with imageio-ffmpeg)")
+    parser.add_argument("--gui", action="store_true", help="open pybullet's window and run in real time")
+    parser.add_argument("--backend", choices=BACKENDS, default="workcell",
+                        help="workcell: the pybullet physics (default); kinematic: the kinematic test robot "
+                             "(no physics, no part poses, no pictures)")
+
+
+def _noise(text: str) -> tuple[float, float]:
+    try:
+        mm, deg = (float(v) for v in text.split(","))
+    except ValueError:
+        raise UsageError(f"--noise {text!r}: write MM,DEG (e.g. 2,2)") from None
+    if mm < 0 or deg < 0:
+        raise UsageError(f"--noise {text!r}: the bounds are not negative")
+    return mm, deg
+
+
+def _settings(args: argparse.Namespace) -> SimulationSettings:
+    mm, deg = _noise(args.noise)
+    if args.locate_noise < 0:
+        raise UsageError("--locate-noise is a standard deviation: not negative")
+    video = Path(args.video) if args.video else None
+    if video is not None:
+        if video.suffix.lower() not in VIDEO_SUFFIXES:
+            raise UsageError(f"--video {args.video}: name a .gif or .mp4 file")
+        if video.suffix.lower() == ".mp4" and not mp4_available():
+            raise UsageError("--video .mp4 needs the imageio-ffmpeg package (pip install imageio-ffmpeg); "
+                             "a .gif needs nothing more")
+    if args.backend == "kinematic" and (mm or deg or args.locate_noise or args.gui):
+        raise UsageError("the kinematic test robot has no feeder, camera or window: "
+                         "--noise, --locate-noise and --gui need --backend workcell")
+    return SimulationSettings(backend=args.backend, seed=args.seed, noise_mm=mm, noise_deg=deg,
+                              locate_noise_mm=args.locate_noise, task=args.task,
+                              frames=Path(args.frames) if args.frames else None, video=video)
+
+
+def _program(path: Path, work: Path, log: Log) -> Program:
+    """Import the program in ``path``: a generated folder, or a task model generated into ``work``."""
+    if path.is_dir():
+        return load_program(find_program_folder(path))
+    if not path.is_file():
+        raise SimulationError("cannot read the program: no such file or folder; name a task model "
+                              "(*.tasks.xmi) or a folder written by 'highlap generate'", str(path))
+    if not path.name.endswith(".xmi"):
+        raise UsageError(f"{path}: name a task model (*.tasks.xmi) or a folder written by 'highlap generate'")
+    from highlap_mde.codegen import generate
+
+    log(f"highlap simulate: generating the controllers of {path}")
+    result = generate(path, work, ["python_controller"])
+    folders = sorted({(work / f).parent for f in result.as_dict()["files"]})
+    return load_program(find_program_folder(folders[0] if len(folders) == 1 else work))
+
+
+def _backend(args: argparse.Namespace, program: Program, s: SimulationSettings) -> tuple[Robot, Scene | None]:
+    if args.backend == "kinematic":
+        from highlap_mde.runtime.kinematic import KinematicRobot
+
+        return KinematicRobot(), None
+    try:
+        importlib.import_module("highlap_mde.sim")
+    except ImportError:
+        raise SimulationError("the pybullet workcell (highlap_mde.sim) is not built yet; "
+                              "--backend kinematic runs the controllers on the kinematic test robot",
+                              str(program.folder)) from None
+    raise SimulationError("the pybullet workcell cannot be built for this program yet", str(program.folder))
+
+
+class _ProgressLine:
+    """One line per task on a terminal, rewritten in place: task, primitive, sim time, force."""
+
+    def __init__(self) -> None:
+        self.task = ""
+
+    def __call__(self, a: Activity) -> None:
+        if a.task != self.task and self.task:
+            sys.stderr.write("\n")
+        self.task = a.task
+        line = (f"[{a.task_number}/{a.task_count}] {a.task} {a.task_type}: {a.command[:48]:<48} "
+                f"t={a.time:7.2f} s |F|={a.force:6.1f} N")
+        sys.stderr.write("\r\033[K" + line)
+        sys.stderr.flush()
+
+    def close(self) -> None:
+        if self.task:
+            sys.stderr.write("\n")
+            sys.stderr.flush()
+
+
+def summary(doc: dict[str, Any]) -> str:
+    """The readable summary of a report: tasks ok, parts' errors, peak force, real-time factor."""
+    tasks = doc["tasks"]
+    ok = sum(1 for t in tasks if t["ok"])
+    total = len(tasks) + len(doc["not_run"])
+    backend = "pybullet workcell" if doc["backend"] == "workcell" else f"{doc['backend']} test robot"
+    head = f"{doc['program']} on the {backend}: {ok}/{total} tasks ok"
+    if doc["parts_measured"]:
+        parts = doc["parts"]
+        placed = sum(1 for p in parts if p["in_place"])
+        worst_mm = max((p["position_error_mm"] for p in parts), default=0.0)
+        worst_deg = max((p["angle_error_deg"] for p in parts), default=0.0)
+        dropped = [p["name"] for p in parts if p["dropped"]]
+        head += (f", {placed}/{len(parts)} parts in place (worst {worst_mm:.2f} mm, {worst_deg:.2f}°), "
+                 f"{'dropped: ' + ', '.join(dropped) if dropped else 'none dropped'}")
+    else:
+        head += ", part poses not measured on this backend"
+    head += (f"; peak force {doc['peak_force']:.1f} N; sim {doc['sim_seconds']:.1f} s in "
+             f"{doc['wall_seconds']:.1f} s ({doc['real_time_factor']:.2f}x real time)")
+    lines = [head]
+    for t in tasks:
+        lines.append(f"  {t['name']} {t['type']}: {t['status']}, {t['sim_seconds']:.2f} s, peak {t['peak_force']:.1f} N"
+                     + (f", {t['search_steps']} search steps" if t["search_steps"] else ""))
+    failure = doc.get("failure")
+    if failure and failure["primitive"]:
+        lines.append(f"{failure['task']}: '{failure['primitive']}' ended {failure['status']}: "
+                     f"{failure['condition'] or failure['message']}")
+    elif failure:
+        lines.append(failure["message"])
+    return "\n".join(lines)
+
+
+def simulate_outcome(result: SimulationResult, output: Path) -> Outcome:
+    doc = dict(result.document)
+    doc["output"] = str(output)
+    text = summary(doc) + f"\nreport: {output / 'report.html'}"
+    return Outcome(doc, text, 0 if result.ok else 1)
 
 
 def run(args: argparse.Namespace, log: Log) -> Outcome:
-    return not_built(NAME)
+    s = _settings(args)
+    path = Path(args.model)
+    with tempfile.TemporaryDirectory(prefix="highlap-simulate-") as work:
+        program = _program(path, Path(work), Log(quiet=True) if args.json else log)
+        if s.task is not None and not 1 <= s.task <= len(program.tasks):
+            raise UsageError(f"--task {s.task}: the program {program.name} has tasks 1..{len(program.tasks)}")
+        output = Path(args.output) if args.output else Path("highlap-out") / model_name(program.name) / "sim"
+        robot, scene = _backend(args, program, s)
+        line = _ProgressLine() if not args.json and sys.stderr.isatty() else None
+        try:
+            result = simulate(program, robot, scene, output, s, progress=line)
+        finally:
+            if line is not None:
+                line.close()
+            close = getattr(robot, "close", None)
+            if callable(close):
+                close()
+    return simulate_outcome(result, output)
 
 
 COMMAND = (NAME, HELP, add_arguments, run)
