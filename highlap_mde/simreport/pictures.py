@@ -20,8 +20,8 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from highlap_mde.runtime.executor import TaskReport
 from highlap_mde.runtime.geometry import TaskGeometry
+from highlap_mde.runtime.report import TaskReport
 from highlap_mde.simreport.recorder import TaskTrace, primitive_spans
 
 __all__ = ["plot_task", "save_png", "write_video", "atomic_write", "mp4_available", "VIDEO_SUFFIXES"]

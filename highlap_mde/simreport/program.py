@@ -19,9 +19,10 @@ from pathlib import Path
 from types import ModuleType
 
 from highlap_mde.errors import SimulationError
-from highlap_mde.runtime.executor import ProgramReport, run_program
 from highlap_mde.runtime.program import TaskSpec
+from highlap_mde.runtime.report import ProgramReport
 from highlap_mde.runtime.robot import Robot
+from highlap_mde.runtime.runner import run_program
 
 __all__ = ["Program", "load_program", "find_program_folder"]
 

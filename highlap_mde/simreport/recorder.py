@@ -15,9 +15,9 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from highlap_mde.runtime.executor import TaskReport
 from highlap_mde.runtime.pose import Frame, Vec, norm
 from highlap_mde.runtime.program import TaskSpec
+from highlap_mde.runtime.report import TaskReport
 from highlap_mde.runtime.robot import Readings, Robot
 
 __all__ = ["Sample", "TaskTrace", "Recorder", "primitive_spans", "Activity"]

@@ -27,8 +27,8 @@ import json
 from pathlib import Path
 from typing import Any
 
-from highlap_mde.runtime.executor import PrimitiveOutcome, ProgramReport, TaskReport
 from highlap_mde.runtime.pose import norm
+from highlap_mde.runtime.report import PrimitiveOutcome, ProgramReport, TaskReport
 from highlap_mde.simreport.pictures import atomic_write
 from highlap_mde.simreport.recorder import TaskTrace, primitive_spans
 from highlap_mde.simreport.scene import PartState
@@ -60,14 +60,14 @@ def task_entry(trace: TaskTrace | None, report: TaskReport) -> dict[str, Any]:
         if spans is not None and trace is not None:
             a, b = spans[i]
             torque = max((norm(s.torque) for s in trace.samples[a:b]), default=0.0)
-        primitives.append({"label": o.label, "action": o.action, "target": o.target, "status": o.status,
+        primitives.append({"label": o.label, "action": o.action, "target": o.target, "status": str(o.status),
                            "condition": condition_of(o), "sim_seconds": _r(o.sim_time), "steps": o.steps,
                            "peak_force": _r(o.peak_force, 3), "peak_torque": _r(torque, 4),
                            "message": o.message})
     sim = (trace.samples[-1].time - trace.samples[0].time if trace is not None and len(trace.samples) > 1
            else sum(o.sim_time for o in report.outcomes))
     task = trace.task if trace is not None else None
-    return {"name": report.task, "type": task.type if task else "", "ok": report.ok, "status": report.status,
+    return {"name": report.task, "type": task.type if task else "", "ok": report.ok, "status": str(report.status),
             "message": report.message, "sim_seconds": _r(sim),
             "peak_force": max((float(p["peak_force"]) for p in primitives), default=0.0),
             "peak_torque": max((float(p["peak_torque"]) for p in primitives), default=0.0),
@@ -86,7 +86,7 @@ def failure_of(report: ProgramReport) -> dict[str, Any] | None:
         if task.ok:
             continue
         last = task.outcomes[-1] if task.outcomes else None
-        return {"task": task.task, "primitive": last.label if last else "", "status": task.status,
+        return {"task": task.task, "primitive": last.label if last else "", "status": str(task.status),
                 "condition": condition_of(last) if last else "", "message": task.message}
     return None
 

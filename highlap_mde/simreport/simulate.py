@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from highlap_mde.runtime.executor import ProgramReport, TaskReport
+from highlap_mde.runtime.report import ProgramReport, Status, TaskReport
 from highlap_mde.runtime.robot import Robot
 from highlap_mde.simreport.pictures import plot_task, save_png, write_video
 from highlap_mde.simreport.program import Program
@@ -191,7 +191,7 @@ def _error_report(program: Program, recorder: Recorder, exc: Exception, task: in
     for name in done[:-1]:
         report.tasks.append(TaskReport(name))
     current = done[-1] if done else names[0]
-    report.tasks.append(TaskReport(current, "error", f"the backend failed during {recorder.command or 'set-up'}: "
+    report.tasks.append(TaskReport(current, Status.ERROR, f"the backend failed during {recorder.command or 'set-up'}: "
                                                      f"{type(exc).__name__}: {exc}"))
     report.not_run = names[names.index(current) + 1:] if current in names else []
     return report
