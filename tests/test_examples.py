@@ -15,9 +15,9 @@ import pytest
 from manifold3d import Manifold, OpType
 
 from highlap_mde.geometry import csg
+from highlap_mde.geometry.validation import validate
 from highlap_mde.model import frames
 from highlap_mde.model.resource import ModelSet, serialize
-from highlap_mde.model.validation import validate
 
 REPO = Path(__file__).resolve().parents[1]
 EXAMPLES = {name: REPO / "examples" / name / f"{name}.assembly.xmi" for name in ("cranfield", "motor")}

@@ -23,11 +23,11 @@ from lxml import etree
 
 from highlap_mde.cli import main
 from highlap_mde.errors import ValidationError
+from highlap_mde.geometry.validation import check_model, validate
 from highlap_mde.model import semantics
 from highlap_mde.model.metamodel import metamodel
 from highlap_mde.model.resource import ModelSet
 from highlap_mde.model.structure import check_structure
-from highlap_mde.model.validation import validate
 
 MODELS = Path(__file__).resolve().parent / "models"
 VALID = sorted((MODELS / "valid").glob("*.xmi"))
@@ -316,7 +316,8 @@ def peg_model() -> Any:
 
 
 def messages(root: Any, monkeypatch: pytest.MonkeyPatch) -> list[str]:
-    monkeypatch.setattr(semantics, "_check_on_solid", lambda root: [])
+    # the semantic checks alone: the geometric ones (feature frames on the solid) are
+    # geometry.validation's
     return [d.message for d in semantics.check_semantics(root)]
 
 
@@ -389,10 +390,10 @@ def test_relation_transform_must_agree_with_base_frames(monkeypatch: pytest.Monk
 
 def test_feature_on_solid_checks_the_geometry() -> None:
     root = peg_model()
-    assert semantics.check_semantics(root) == []
+    assert check_model(root) == []
     shaft = root.components[1].features[0]
     shaft.radius = 0.004  # the solid's shaft is 5 mm: the feature's wall is 1 mm inside the solid
-    found = [d for d in semantics.check_semantics(root) if "off the solid" in d.message]
+    found = [d for d in check_model(root) if "off the solid" in d.message]
     assert [d.path for d in found] == ["/components[Peg]/features[Shaft1]"]
 
 

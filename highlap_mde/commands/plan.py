@@ -72,8 +72,8 @@ def _names(node: Any) -> list[str]:
 def run(args: argparse.Namespace, log: Log) -> Outcome:
     from highlap_mde.codegen.graphviz import render_svg
     from highlap_mde.geometry.contacts import write_contacts
+    from highlap_mde.geometry.validation import has_errors, validate
     from highlap_mde.model.resource import ModelSet, write_atomic
-    from highlap_mde.model.validation import has_errors, validate
     from highlap_mde.planning import PlanOptions, plan_with_result, render_dot, render_plan_text
 
     model = Path(args.model)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from highlap_mde.cli import Log, Outcome
-from highlap_mde.model.validation import has_errors, validate
+from highlap_mde.geometry.validation import has_errors, validate
 
 NAME = "validate"
 HELP = ("check a model (assembly, AND/OR graph, task program or skill library): structure against "

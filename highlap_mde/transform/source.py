@@ -3,14 +3,17 @@ the planner runs first) or a saved plan, and where their outputs go."""
 
 from __future__ import annotations
 
-import importlib
 import os
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from lxml import etree
+
 from highlap_mde.errors import TransformError, ValidationError
+from highlap_mde.geometry.validation import validate
 from highlap_mde.model.resource import ModelSet, location
+from highlap_mde.planning import plan
 
 __all__ = ["load_plan"]
 
@@ -27,21 +30,10 @@ def load_plan(path: str | os.PathLike[str], models: ModelSet,
         file, line, mpath = location(root)
         raise TransformError(f"expected an assembly model (*.assembly.xmi) or a plan (*.andor.xmi), "
                              f"not a {kind}", file, line or 1, mpath)
-    from highlap_mde.model.validation import validate
-
     diagnostics = validate(path, models)
     errors = [d for d in diagnostics if d.severity == "error"]
     if errors:
         raise ValidationError(f"{path}: {len(errors)} error(s)", str(path), errors[0].line, diagnostics=diagnostics)
-    try:
-        planning = importlib.import_module("highlap_mde.planning")
-    except ImportError as exc:  # the planner stage is built separately
-        raise TransformError(f"cannot plan {path}: the planner is not available ({exc}); "
-                             "pass a saved plan (*.andor.xmi) instead", str(path)) from exc
-    plan = planning.__dict__.get("plan")
-    if plan is None:
-        raise TransformError(f"cannot plan {path}: the planner has no entry point plan(); "
-                             "pass a saved plan (*.andor.xmi) instead", str(path))
     log(f"planning {path} ...")
     return plan(root), True
 
@@ -50,8 +42,6 @@ def _preload_references(path: Path, models: ModelSet) -> None:
     """Load the models that ``path`` refers to (a plan's assembly) through
     :meth:`ModelSet.load` first: a model that pyecore reaches only through an
     ``href`` keeps no line numbers, and a missing tool must be reported at its line."""
-    from lxml import etree
-
     try:
         tree = etree.parse(str(path))
     except (OSError, etree.XMLSyntaxError):
