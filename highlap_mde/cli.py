@@ -11,47 +11,18 @@ import argparse
 import json
 import sys
 import traceback
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Sequence
 from typing import Any
 
 from highlap_mde import __version__
+from highlap_mde.commands import classify, decompose, examples, generate, plan, run, simulate, validate
+from highlap_mde.commands._common import Command, Log, Outcome, UsageError
 from highlap_mde.errors import Diagnostic, HighlapError
 
-__all__ = ["main", "Outcome", "COMMANDS", "UsageError"]
-
-
-class UsageError(Exception):
-    """Bad usage found after parsing (e.g. an unknown target name): exit 2, like argparse."""
-
-
-@dataclass
-class Outcome:
-    """What a command returns: its JSON document, its human text, its exit code."""
-
-    document: dict[str, Any]
-    text: str = ""
-    code: int = 0
-    diagnostics: list[Diagnostic] = field(default_factory=list)
-
-
-class Log:
-    """Progress and messages on stderr (never on stdout, which belongs to ``--json``)."""
-
-    def __init__(self, quiet: bool = False) -> None:
-        self.quiet = quiet
-
-    def __call__(self, message: str) -> None:
-        if not self.quiet:
-            print(message, file=sys.stderr, flush=True)
-
-
-Command = tuple[str, str, Callable[[argparse.ArgumentParser], None], Callable[[argparse.Namespace, Log], Outcome]]
+__all__ = ["main", "Outcome", "COMMANDS", "UsageError", "Log"]
 
 
 def _commands() -> list[Command]:
-    from highlap_mde.commands import classify, decompose, examples, generate, plan, run, simulate, validate
-
     return [m.COMMAND for m in (validate, plan, classify, decompose, generate, simulate, run, examples)]
 
 

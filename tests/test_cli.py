@@ -122,12 +122,12 @@ def test_other_subcommands_fail_cleanly_on_a_missing_model(name: str, tmp_path: 
 
 def test_internal_errors_are_one_line_without_traceback(monkeypatch: pytest.MonkeyPatch,
                                                         capsys: pytest.CaptureFixture[str]) -> None:
-    from highlap_mde.commands import validate as command
+    from highlap_mde.geometry import validation  # what the command runs
 
     def boom(path: object, models: object = None) -> list[object]:
         raise RuntimeError("boom")
 
-    monkeypatch.setattr(command, "validate", boom)
+    monkeypatch.setattr(validation, "validate", boom)
     code, out, err = run(capsys, "validate", "--json", str(VALID))
     assert code == 1
     document = json.loads(out)

@@ -8,8 +8,8 @@ from pathlib import Path
 import pytest
 
 from highlap_mde.cli import main
+from highlap_mde.geometry.validation import has_errors, validate
 from highlap_mde.model.resource import ModelSet
-from highlap_mde.model.validation import has_errors, validate
 
 
 def test_examples_lists_the_shipped_ones(capsys: pytest.CaptureFixture[str]) -> None:

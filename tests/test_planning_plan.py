@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from highlap_mde.cli import main
+from highlap_mde.codegen.documents import render_dot, render_plan_text
 from highlap_mde.geometry.collision import SweepChecker
 from highlap_mde.geometry.csg import convex_pieces
 from highlap_mde.model.metamodel import metamodel
@@ -21,8 +22,6 @@ from highlap_mde.planning import (
     plan,
     plan_blocks,
     plan_with_result,
-    render_dot,
-    render_plan_text,
     resolve_plan,
 )
 from highlap_mde.planning.planner import _Context

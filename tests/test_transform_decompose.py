@@ -9,10 +9,11 @@ from lxml import etree
 from transform_models import CASES, build_graph
 from transform_models import TASKS as CASES_DIR
 
+from highlap_mde.codegen.documents import render_report
 from highlap_mde.errors import Diagnostic, TransformError
 from highlap_mde.model import frames
 from highlap_mde.model.resource import ModelSet
-from highlap_mde.transform import classify, decompose, load_library, render_report
+from highlap_mde.transform import classify, decompose, load_library
 from highlap_mde.transform.expressions import comparisons, render
 from highlap_mde.transform.library import default_library_path, template_for
 from highlap_mde.transform.report import program_document

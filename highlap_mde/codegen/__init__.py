@@ -12,12 +12,10 @@ from highlap_mde.codegen.engine import (
     GenerationResult,
     Generator,
     Task,
-    register,
-    target,
-    targets,
     write_artefacts,
 )
 from highlap_mde.codegen.generate import generate, load_program
+from highlap_mde.codegen.registry import register, target, targets
 from highlap_mde.codegen.templates import environment, render
 
 __all__ = [

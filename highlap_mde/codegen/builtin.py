@@ -7,8 +7,9 @@
 * ``class_diagram`` — the metamodel as PlantUML and DOT (and SVG where ``dot`` is
   installed): Fig. 4 for the current metamodel;
 * ``task_report``, ``andor_dot`` and ``highlap_text`` — the Table II report, the
-  AND/OR graph (DOT) and the Fig. 6 text of the plan, rendered by the transform
-  and planning stages' own functions (one implementation each).
+  AND/OR graph (DOT) and the Fig. 6 text of the plan, rendered from the transform
+  and planning stages' data by :mod:`highlap_mde.codegen.documents` (one
+  implementation each, which ``highlap plan`` and ``highlap decompose`` use too).
 """
 
 from __future__ import annotations
@@ -16,13 +17,19 @@ from __future__ import annotations
 from typing import Any
 
 from highlap_mde.codegen.context import TaskContext, package_name, program_context
-from highlap_mde.codegen.engine import Artefact, Generator, Task, register
+from highlap_mde.codegen.documents import render_dot, render_plan_text, render_report
+from highlap_mde.codegen.engine import Artefact, Generator, Task
 from highlap_mde.codegen.graphviz import render_svg
+from highlap_mde.errors import CodegenError
+from highlap_mde.model.metamodel import metamodel
+from highlap_mde.model.resource import location
 
-__all__ = ["PythonController", "ValidationTests", "ClassDiagram", "DEFAULT_TARGETS", "PLAN_TARGETS"]
+__all__ = ["PythonController", "ValidationTests", "ClassDiagram", "TaskReport", "AndOrDot", "PlanText", "BUILTIN",
+           "DEFAULT_TARGETS", "PLAN_TARGETS"]
 
 #: the targets ``highlap generate`` runs when none is named
-DEFAULT_TARGETS: tuple[str, ...] = ("python_controller", "validation_tests")
+DEFAULT_TARGETS: tuple[str, ...] = ("python_controller", "validation_tests", "task_report", "andor_dot",
+                                    "highlap_text")
 #: the targets that show the plan (left out by default when a program has none)
 PLAN_TARGETS = ("andor_dot", "highlap_text")
 
@@ -102,8 +109,6 @@ class ValidationTests(_ProgramGenerator):
 
 
 def _metamodel_context() -> dict[str, Any]:
-    from highlap_mde.model.metamodel import metamodel
-
     mm = metamodel()
     packages = []
     for pkg in mm.packages():
@@ -173,19 +178,12 @@ class ClassDiagram(Generator):
         return out
 
 
-register("python_controller", PythonController)
-register("validation_tests", ValidationTests)
-register("class_diagram", ClassDiagram)
-
-
 class _Report(Task):
-    """The Table II report, rendered by the transform stage's own function (one implementation)."""
+    """The Table II report of the program."""
 
     fmt = "md"
 
     def artefacts(self, root: Any, **context: Any) -> Any:
-        from highlap_mde.transform.report import render_report
-
         yield Artefact(f"{context['package']}.tasks.{self.fmt}", render_report(root, self.fmt), self.generator.target)
 
 
@@ -197,19 +195,6 @@ class TaskReport(_ProgramGenerator):
     target = "task_report"
     description = "the robot tasks and their skill primitives as Table II (Markdown and HTML)"
     tasks = (_Report, _ReportHtml)
-
-
-def _report_available() -> bool:
-    try:
-        from highlap_mde.transform.report import render_report  # noqa: F401
-    except ImportError:
-        return False
-    return True
-
-
-if _report_available():
-    register("task_report", TaskReport)
-    DEFAULT_TARGETS = (*DEFAULT_TARGETS, "task_report")
 
 
 def _graph_of(program: Any) -> Any:
@@ -224,19 +209,14 @@ def _svg(dot_text: str) -> str | None:
 
 
 class _AndOrDot(Task):
-    """The AND/OR graph as DOT, rendered by the planner's own function (one implementation).
+    """The AND/OR graph of the program's plan as DOT.
 
     No SVG here: graphviz needs tens of seconds to lay out the Cranfield graph
     (``highlap plan`` writes one; ``dot -Tsvg`` makes it from this file)."""
 
     def artefacts(self, root: Any, **context: Any) -> Any:
-        from highlap_mde.planning.output import render_dot
-
         graph = _graph_of(root)
         if graph is None:
-            from highlap_mde.errors import CodegenError
-            from highlap_mde.model.resource import location
-
             raise CodegenError("the task program refers to no plan; decompose a planned assembly",
                                *location(root))
         yield Artefact(f"{context['package']}.andor.dot", render_dot(graph), self.generator.target)
@@ -249,11 +229,9 @@ class AndOrDot(_ProgramGenerator):
 
 
 class _PlanText(Task):
-    """The HighLAP text of the chosen plan (Fig. 6), by the planner's own function."""
+    """The HighLAP text of the chosen plan (Fig. 6)."""
 
     def artefacts(self, root: Any, **context: Any) -> Any:
-        from highlap_mde.planning.output import render_plan_text
-
         graph = _graph_of(root)
         if graph is not None:
             yield Artefact(f"{context['package']}.plan.txt", render_plan_text(graph, root.plan),
@@ -266,15 +244,6 @@ class PlanText(_ProgramGenerator):
     tasks = (_PlanText,)
 
 
-def _planner_outputs_available() -> bool:
-    try:
-        from highlap_mde.planning.output import render_dot, render_plan_text  # noqa: F401
-    except ImportError:
-        return False
-    return True
-
-
-if _planner_outputs_available():
-    register("andor_dot", AndOrDot)
-    register("highlap_text", PlanText)
-    DEFAULT_TARGETS = (*DEFAULT_TARGETS, "andor_dot", "highlap_text")
+#: the built-in targets by name (registered in :mod:`highlap_mde.codegen.registry`)
+BUILTIN: dict[str, type[Generator]] = {g.target: g for g in (PythonController, ValidationTests, ClassDiagram,
+                                                             TaskReport, AndOrDot, PlanText)}

@@ -1,7 +1,8 @@
 """The generator engine: a :class:`Generator` per target owns :class:`Task` s, each
 making one artefact per element from one template (after pyecoregen/pymultigen);
 :func:`write_artefacts` writes them incrementally and atomically, keeps user-code
-regions, and refuses files whose generated part was edited by hand.
+regions, and refuses files whose generated part was edited by hand. The targets
+are registered by name in :mod:`highlap_mde.codegen.registry`.
 
 Each output folder holds ``.highlap-generated.json``: for every generated file its
 target and the hash of its generated part. That record tells which files the
@@ -13,7 +14,7 @@ from __future__ import annotations
 
 import json
 import os
-from collections.abc import Callable, Iterable
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -36,9 +37,6 @@ __all__ = [
     "Artefact",
     "GenerationResult",
     "MANIFEST",
-    "register",
-    "targets",
-    "target",
     "write_artefacts",
     "plan_writes",
     "WritePlan",
@@ -113,30 +111,6 @@ class Generator:
         for task_class in self.tasks:
             out.extend(task_class(self).artefacts(root, **ctx))
         return out
-
-
-_TARGETS: dict[str, Callable[[dict[Any, Any] | None], Generator]] = {}
-
-
-def register(name: str, factory: Callable[[dict[Any, Any] | None], Generator]) -> None:
-    """Register a target by name (a later registration replaces an earlier one)."""
-    _TARGETS[name] = factory
-
-
-def targets() -> list[str]:
-    """The names of the registered targets, sorted."""
-    import highlap_mde.codegen.builtin  # noqa: F401 - registers the built-in targets
-
-    return sorted(_TARGETS)
-
-
-def target(name: str, shared: dict[Any, Any] | None = None) -> Generator:
-    """The generator of the target ``name``; a :class:`CodegenError` names the known ones.
-    ``shared`` is what the generators of one run share."""
-    known = targets()
-    if name not in _TARGETS:
-        raise CodegenError(f"unknown target '{name}'; the targets are: {', '.join(known)}")
-    return _TARGETS[name](shared)
 
 
 @dataclass

@@ -6,16 +6,17 @@ import os
 from pathlib import Path
 from typing import Any
 
-from highlap_mde.codegen.engine import Artefact, GenerationResult, plan_writes, target, targets
+from highlap_mde.codegen.builtin import DEFAULT_TARGETS, PLAN_TARGETS
+from highlap_mde.codegen.engine import Artefact, GenerationResult, plan_writes
+from highlap_mde.codegen.registry import target, targets
 from highlap_mde.errors import CodegenError
+from highlap_mde.model.resource import ModelSet
 
 __all__ = ["generate", "load_program"]
 
 
 def load_program(path: str | os.PathLike[str]) -> Any:
     """Load a ``*.tasks.xmi`` (its assembly, plan and library resolve beside it)."""
-    from highlap_mde.model.resource import ModelSet
-
     return ModelSet().load(path, expected="task.TaskProgram")
 
 
@@ -27,8 +28,6 @@ def generate(program: Any, output: str | os.PathLike[str], names: list[str] | tu
     Each target writes into ``output/<folder>`` (the program's name; ``metamodel``
     for the class diagram). ``source`` is the model file named in the headers.
     """
-    from highlap_mde.codegen.builtin import DEFAULT_TARGETS, PLAN_TARGETS
-
     if isinstance(program, str | os.PathLike):
         source = source or Path(program).name
         program = load_program(program)

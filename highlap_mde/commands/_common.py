@@ -1,13 +1,48 @@
-"""What the subcommands share."""
+"""What the subcommands share: their outcome, their log, usage errors, the output folder."""
 
 from __future__ import annotations
 
+import argparse
 import os
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
-from highlap_mde.cli import Outcome
+from highlap_mde.errors import Diagnostic
 
-__all__ = ["not_built", "NOT_BUILT", "model_name", "output_dir", "DEFAULT_OUTPUT"]
+__all__ = ["Outcome", "Log", "UsageError", "Command", "not_built", "NOT_BUILT", "model_name", "output_dir",
+           "DEFAULT_OUTPUT"]
+
+
+class UsageError(Exception):
+    """Bad usage found after parsing (e.g. an unknown target name): exit 2, like argparse."""
+
+
+@dataclass
+class Outcome:
+    """What a command returns: its JSON document, its human text, its exit code."""
+
+    document: dict[str, Any]
+    text: str = ""
+    code: int = 0
+    diagnostics: list[Diagnostic] = field(default_factory=list)
+
+
+class Log:
+    """Progress and messages on stderr (never on stdout, which belongs to ``--json``)."""
+
+    def __init__(self, quiet: bool = False) -> None:
+        self.quiet = quiet
+
+    def __call__(self, message: str) -> None:
+        if not self.quiet:
+            print(message, file=sys.stderr, flush=True)
+
+
+#: what each command module exposes as ``COMMAND``: (name, help, add_arguments(parser), run(args, log))
+Command = tuple[str, str, Callable[[argparse.ArgumentParser], None], Callable[[argparse.Namespace, Log], Outcome]]
 
 #: where the stages write when no -o DIR is given: ./highlap-out/<name>/
 DEFAULT_OUTPUT = Path("highlap-out")

@@ -5,8 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from highlap_mde.cli import Log, Outcome
-from highlap_mde.commands._common import model_name
+from highlap_mde.commands._common import Log, Outcome, model_name
 from highlap_mde.errors import Diagnostic
 from highlap_mde.model.resource import ModelSet
 

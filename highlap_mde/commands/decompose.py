@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from highlap_mde.cli import Log, Outcome
-from highlap_mde.commands._common import model_name, output_dir
+from highlap_mde.commands._common import Log, Outcome, model_name, output_dir
 from highlap_mde.errors import Diagnostic
 from highlap_mde.model.resource import ModelSet, write_atomic
 
@@ -26,10 +25,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace, log: Log) -> Outcome:
+    from highlap_mde.codegen.documents import render_report
     from highlap_mde.transform.classify import classify
     from highlap_mde.transform.decompose import decompose
     from highlap_mde.transform.library import load_library
-    from highlap_mde.transform.report import program_document, render_report
+    from highlap_mde.transform.report import program_document
     from highlap_mde.transform.source import load_plan
 
     models = ModelSet()

@@ -13,7 +13,7 @@ import argparse
 from pathlib import Path
 
 from highlap_mde._resources import data_dir
-from highlap_mde.cli import Log, Outcome, UsageError
+from highlap_mde.commands._common import Log, Outcome, UsageError
 from highlap_mde.errors import Diagnostic, HighlapError
 from highlap_mde.model.resource import write_atomic
 

@@ -5,8 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from highlap_mde.cli import Log, Outcome, UsageError
-from highlap_mde.commands._common import output_dir
+from highlap_mde.commands._common import Log, Outcome, UsageError, output_dir
 
 NAME = "generate"
 HELP = "generate Python controllers and validation tests from a task model"

@@ -7,8 +7,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from highlap_mde.cli import Log, Outcome
-from highlap_mde.commands._common import model_name, output_dir
+from highlap_mde.commands._common import Log, Outcome, model_name, output_dir
 from highlap_mde.errors import PlanningError, ValidationError
 
 NAME = "plan"
@@ -70,11 +69,12 @@ def _names(node: Any) -> list[str]:
 
 
 def run(args: argparse.Namespace, log: Log) -> Outcome:
+    from highlap_mde.codegen.documents import render_dot, render_plan_text
     from highlap_mde.codegen.graphviz import render_svg
     from highlap_mde.geometry.contacts import write_contacts
     from highlap_mde.geometry.validation import has_errors, validate
     from highlap_mde.model.resource import ModelSet, write_atomic
-    from highlap_mde.planning import PlanOptions, plan_with_result, render_dot, render_plan_text
+    from highlap_mde.planning import PlanOptions, plan_with_result
 
     model = Path(args.model)
     weights = _weights(args.weight)

@@ -15,8 +15,8 @@ import argparse
 import time
 from typing import Any
 
-from highlap_mde.cli import Log, Outcome
-from highlap_mde.commands._common import model_name, output_dir
+from highlap_mde.commands import decompose, generate, plan
+from highlap_mde.commands._common import Log, Outcome, model_name, output_dir
 
 NAME = "run"
 HELP = ("run all stages on an assembly model: validate, plan, classify, decompose, generate "
@@ -43,8 +43,6 @@ def _stage(module: Any, log: Log, **values: Any) -> Outcome:
 
 
 def run(args: argparse.Namespace, log: Log) -> Outcome:
-    from highlap_mde.commands import decompose, generate, plan
-
     name = model_name(args.model)
     out = output_dir(args.model, args.output)
     stages: list[dict[str, Any]] = []

@@ -21,8 +21,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from highlap_mde.cli import Log, Outcome, UsageError
-from highlap_mde.commands._common import model_name
+from highlap_mde.commands._common import Log, Outcome, UsageError, model_name
 from highlap_mde.errors import SimulationError
 from highlap_mde.runtime.robot import Robot
 from highlap_mde.simreport.pictures import VIDEO_SUFFIXES, mp4_available

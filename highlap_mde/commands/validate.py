@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from highlap_mde.cli import Log, Outcome
-from highlap_mde.geometry.validation import has_errors, validate
+from highlap_mde.commands._common import Log, Outcome
 
 NAME = "validate"
 HELP = ("check a model (assembly, AND/OR graph, task program or skill library): structure against "
@@ -17,6 +16,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace, log: Log) -> Outcome:
+    from highlap_mde.geometry.validation import has_errors, validate
+
     diagnostics = [d for path in args.model for d in validate(path)]
     ok = not has_errors(diagnostics)
     lines = [str(d) for d in diagnostics]

@@ -22,14 +22,7 @@ from highlap_mde.planning.costs import CRITERIA, DEFAULT_WEIGHTS
 from highlap_mde.planning.cutsets import brute_force_cuts, connected_cuts, enumerate_nodes
 from highlap_mde.planning.lds import KINDS, depart_space
 from highlap_mde.planning.liaison import LiaisonGraph
-from highlap_mde.planning.output import (
-    parse_plan_text,
-    plan_blocks,
-    render_dot,
-    render_plan_text,
-    resolve_plan,
-    to_model,
-)
+from highlap_mde.planning.output import dot_context, parse_plan_text, plan_blocks, resolve_plan, to_model
 from highlap_mde.planning.planner import PlanOptions, PlanResult, run_planner
 from highlap_mde.planning.search import all_plans, best_plan, count_plans, k_best_plans
 from highlap_mde.planning.stability import classify, equilibrium
@@ -55,10 +48,9 @@ __all__ = [
     "all_plans",
     "to_model",
     "plan_blocks",
-    "render_plan_text",
     "parse_plan_text",
     "resolve_plan",
-    "render_dot",
+    "dot_context",
 ]
 
 

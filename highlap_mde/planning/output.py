@@ -6,17 +6,17 @@
   all SSRs of the relations between its two children, its stability that of the
   subassembly it makes (the parent; Fig. 6 prints it under the parent node), its
   depart direction the direction in which the active child leaves.
-* :func:`plan_blocks` / :func:`render_plan_text` write one Fig. 6 block per hyperarc
+* :func:`plan_blocks` gives one Fig. 6 block per hyperarc
   of a plan, in execution order (the first assembly operation first); the left node
   is the active child, the right node the passive one. :func:`parse_plan_text` reads
   that text back into the same blocks, and :func:`resolve_plan` maps them onto the
   graph's hyperarcs.
-* :func:`render_dot` draws the AND/OR graph for Graphviz: OR nodes as boxes, each
-  hyperarc as a small junction joined to its parent and to both children (the AND
-  edges), the chosen plan in bold.
+* :func:`dot_context` gives what the AND/OR graph drawing shows: OR nodes, each
+  hyperarc joined to its parent and to both children (the AND edges), which of them
+  belong to the chosen plan.
 
-Text is rendered through the shared jinja2 environment (``generators/highlap_text``
-and ``generators/andor_dot``).
+The stage returns data; the code generation layer renders it as text
+(:mod:`highlap_mde.codegen.documents`: ``render_plan_text``, ``render_dot``).
 """
 
 from __future__ import annotations
@@ -27,7 +27,6 @@ from typing import Any
 
 import numpy as np
 
-from highlap_mde.codegen import render
 from highlap_mde.errors import PlanningError
 from highlap_mde.model.metamodel import metamodel
 from highlap_mde.planning.costs import CRITERIA
@@ -38,10 +37,9 @@ __all__ = [
     "NodeBlock",
     "PlanBlock",
     "plan_blocks",
-    "render_plan_text",
     "parse_plan_text",
     "resolve_plan",
-    "render_dot",
+    "dot_context",
     "fig6_ssr",
 ]
 
@@ -183,11 +181,6 @@ def plan_blocks(graph: Any, plan: Any = None) -> list[PlanBlock]:
     return out
 
 
-def render_plan_text(graph: Any, plan: Any = None) -> str:
-    """The HighLAP textual output (Fig. 6) of a plan of the graph."""
-    return render("highlap_text", "plan.txt.j2", blocks=plan_blocks(graph, plan))
-
-
 _NUM = r"(-?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?)"
 
 
@@ -272,8 +265,9 @@ def resolve_plan(blocks: list[PlanBlock], graph: Any) -> list[Any]:
 # --------------------------------------------------------------------------- DOT
 
 
-def render_dot(graph: Any) -> str:
-    """The AND/OR graph as Graphviz DOT (the best plan highlighted)."""
+def dot_context(graph: Any) -> dict[str, Any]:
+    """What the DOT drawing of the AND/OR graph shows (the best plan highlighted):
+    ``name``, ``nodes`` and ``arcs`` (ids, labels, whether in the plan) and ``plan_count``."""
     best = graph.plans[0] if graph.plans else None
     in_plan = {id(h) for h in best.hyperarcs} if best is not None else set()
     plan_nodes: set[int] = set()
@@ -291,5 +285,4 @@ def render_dot(graph: Any) -> str:
         arcs.append({"id": f"h{h.number}", "parent": f"n{h.parent.number}", "active": f"n{h.active.number}",
                      "passive": f"n{h.passive.number}", "in_plan": id(h) in in_plan,
                      "lds": h.localDepartSpace.name if h.localDepartSpace is not None else ""})
-    return render("andor_dot", "andor.dot.j2", name=graph.name, nodes=nodes, arcs=arcs,
-                  plan_count=graph.planCount or 0)
+    return {"name": graph.name, "nodes": nodes, "arcs": arcs, "plan_count": graph.planCount or 0}

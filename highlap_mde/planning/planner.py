@@ -25,7 +25,9 @@ from typing import Any
 import numpy as np
 
 from highlap_mde.errors import PlanningError
+from highlap_mde.geometry.collision import SweepChecker
 from highlap_mde.geometry.contacts import Contact, assembly_contacts, check_contacts
+from highlap_mde.geometry.csg import component_mesh, convex_pieces
 from highlap_mde.model.resource import location
 from highlap_mde.planning import costs as cost_model
 from highlap_mde.planning.cutsets import Enumeration, enumerate_nodes
@@ -178,9 +180,6 @@ class _Context:
 
     # ------------------------------------------------------------------ geometry
     def geometry(self) -> None:
-        from highlap_mde.geometry.collision import SweepChecker
-        from highlap_mde.geometry.csg import component_mesh, convex_pieces
-
         t0 = time.perf_counter()
         self.checker = SweepChecker([convex_pieces(c) for c in self.components])
         bodies = []

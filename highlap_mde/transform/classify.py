@@ -29,6 +29,7 @@ from highlap_mde.errors import Diagnostic, TransformError
 from highlap_mde.model import frames
 from highlap_mde.model.metamodel import metamodel
 from highlap_mde.model.resource import location
+from highlap_mde.transform.geometry import world_points
 
 __all__ = [
     "classify",
@@ -162,8 +163,6 @@ def _vector(values: Any, default: tuple[float, float, float]) -> np.ndarray:
 
 
 def _top_along(component: Any, d: np.ndarray) -> float:
-    from highlap_mde.transform.geometry import world_points
-
     pts = world_points(component)
     return float(np.max(pts @ d)) if len(pts) else float(frames.world_matrix(component)[:3, 3] @ d)
 

@@ -45,7 +45,7 @@ from highlap_mde.model import frames
 from highlap_mde.model.metamodel import metamodel
 from highlap_mde.model.resource import location
 from highlap_mde.runtime.vocabulary import COMPUTED_FRAMES, STATE_LITERALS, TOOL_KINDS
-from highlap_mde.transform.classify import TransformWarning, oriented_ssr, real
+from highlap_mde.transform.classify import TYPE_NAMES, TransformWarning, oriented_ssr, real
 from highlap_mde.transform.expressions import comparisons, copy_condition
 from highlap_mde.transform.geometry import axis_segment, feature_matrix, world_points
 from highlap_mde.transform.library import load_library, template_for
@@ -569,8 +569,6 @@ class _Binder:
 
 
 def _type(task: Any) -> str:
-    from highlap_mde.transform.classify import TYPE_NAMES
-
     return TYPE_NAMES.get(task.type.name, task.type.name)
 
 

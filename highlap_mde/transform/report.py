@@ -1,10 +1,9 @@
-"""The robot tasks as data (the ``--json`` documents) and as Table II tables.
+"""The robot tasks as data: the ``--json`` documents and the Table II report's rows.
 
 :func:`task_document` gives one task as the command line's JSON prints it;
-:func:`render_report` renders every task as a table in the layout of Table II
-(Action, S, Start Condition, Goal Condition, CoC, CF per primitive) through the
-jinja2 templates of ``generators/task_report/`` (``tasks.md.j2``,
-``tasks.html.j2``), with the shared environment of :mod:`highlap_mde.codegen`.
+:func:`report_context` every task as the rows of Table II (Action, S, Start
+Condition, Goal Condition, CoC, CF per primitive), which the code generation layer
+renders (:func:`highlap_mde.codegen.documents.render_report`).
 """
 
 from __future__ import annotations
@@ -19,16 +18,9 @@ __all__ = [
     "task_document",
     "primitive_document",
     "program_document",
-    "render_report",
     "report_context",
     "action_text",
-    "REPORT_TARGET",
-    "REPORT_TEMPLATES",
 ]
-
-#: the generator target (folder of generators/) and its templates by format
-REPORT_TARGET = "task_report"
-REPORT_TEMPLATES = {"md": "tasks.md.j2", "html": "tasks.html.j2"}
 
 
 def _type_name(task: Any) -> str:
@@ -132,12 +124,3 @@ def report_context(program: Any) -> dict[str, Any]:
         "tasks": tasks,
         "generator": f"highlap-mde {__version__}",
     }
-
-
-def render_report(program: Any, fmt: str = "md") -> str:
-    """The Table II report of every task of ``program`` (``fmt``: ``md`` or ``html``)."""
-    from highlap_mde.codegen import render as render_template
-
-    if fmt not in REPORT_TEMPLATES:
-        raise ValueError(f"unknown report format {fmt!r}; one of {', '.join(REPORT_TEMPLATES)}")
-    return render_template(REPORT_TARGET, REPORT_TEMPLATES[fmt], **report_context(program))
