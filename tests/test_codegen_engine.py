@@ -123,3 +123,36 @@ def test_interrupted_write_leaves_the_previous_file(tmp_path: Path, monkeypatch:
     with pytest.raises(OSError):
         write_artefacts(tmp_path, arts(TEXT.replace("a = 1", "a = 2")), ["t"])
     assert (tmp_path / "m.py").read_text() == TEXT
+
+
+def test_tasks_say_only_what_differs_through_the_hooks() -> None:
+    """The base class owns artefacts(): every built-in task fills in the hooks instead."""
+    from highlap_mde.codegen.builtin import BUILTIN
+    from highlap_mde.codegen.engine import Generator, Task, single
+
+    for name, generator in BUILTIN.items():
+        assert generator.artefacts is Generator.artefacts, name
+        for task in generator.tasks:
+            assert task.artefacts is Task.artefacts, f"{name}: {task.__name__}"
+
+    class Letters(Task):
+        def elements(self, root: object, **context: object) -> list[str]:
+            return list(str(root))
+
+        def filename_for_element(self, element: str, **context: object) -> str:
+            return f"{context['folder']}/{element}.txt"
+
+        def render(self, element: str, **context: object) -> str:
+            return element.upper()
+
+    class Target(Generator):
+        target = "letters"
+        tasks = (Letters,)
+
+    made = list(Letters(Target()).artefacts("ab", folder="out"))
+    assert [(a.path, a.text, a.target) for a in made] == [("out/a.txt", "A", "letters"), ("out/b.txt", "B", "letters")]
+    one = single("__init__.py.j2", "pkg/__init__.py")
+    assert one.template_name == "__init__.py.j2"
+    assert one(Target()).filename_for_element(None) == "pkg/__init__.py"
+    with pytest.raises(NotImplementedError, match="names no path"):
+        Task(Target()).filename_for_element(None)

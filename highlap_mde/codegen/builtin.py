@@ -18,7 +18,7 @@ from typing import Any
 
 from highlap_mde.codegen.context import TaskContext, package_name, program_context
 from highlap_mde.codegen.documents import render_dot, render_plan_text, render_report
-from highlap_mde.codegen.engine import Artefact, Generator, Task
+from highlap_mde.codegen.engine import Generator, Task, single
 from highlap_mde.codegen.graphviz import render_svg
 from highlap_mde.errors import CodegenError
 from highlap_mde.model.metamodel import metamodel
@@ -51,61 +51,38 @@ class _ProgramGenerator(Generator):
 
 
 class _TaskModule(Task):
+    """One module per robot task."""
+
     template_name = "task.py.j2"
 
-    def elements(self, root: Any) -> list[Any]:
-        return list(root.tasks)
+    def elements(self, root: Any, **context: Any) -> list[TaskContext]:
+        return list(context["tasks"])
 
-    def artefacts(self, root: Any, **context: Any) -> Any:
-        tasks: list[TaskContext] = context["tasks"]
-        for t in tasks:
-            yield Artefact(f"{t.module}.py", self.render(t, **context), self.generator.target)
+    def filename_for_element(self, element: TaskContext, **context: Any) -> str:
+        return f"{element.module}.py"
 
     def create_template_context(self, element: Any, **context: Any) -> dict[str, Any]:
         return {**context, "t": element}
 
 
-class _Single(Task):
-    path = ""
-
-    def artefacts(self, root: Any, **context: Any) -> Any:
-        yield Artefact(self.path, self.render(root, **context), self.generator.target)
-
-
-class _Controller(_Single):
-    template_name = "controller.py.j2"
-    path = "controller.py"
-
-
-class _PackageInit(_Single):
-    template_name = "__init__.py.j2"
-    path = "__init__.py"
-
-
 class PythonController(_ProgramGenerator):
     target = "python_controller"
     description = "Python controllers: one module per robot task and controller.py"
-    tasks = (_PackageInit, _TaskModule, _Controller)
+    tasks = (single("__init__.py.j2", "__init__.py"), _TaskModule, single("controller.py.j2", "controller.py"))
 
 
-class _TestsInit(_Single):
-    template_name = "__init__.py.j2"
-    path = "tests/__init__.py"
-
-
-class _TestModule(_Single):
+class _TestModule(Task):
     template_name = "test_tasks.py.j2"
 
-    def artefacts(self, root: Any, **context: Any) -> Any:
+    def filename_for_element(self, element: Any, **context: Any) -> str:
         # a unique basename, so that pytest never confuses two programs' tests
-        yield Artefact(f"tests/test_{context['package']}_tasks.py", self.render(root, **context),
-                       self.generator.target)
+        return f"tests/test_{context['package']}_tasks.py"
 
 
 class ValidationTests(_ProgramGenerator):
     target = "validation_tests"
     description = "model-validation tests run by pytest"
-    tasks = (_TestsInit, _TestModule)
+    tasks = (single("__init__.py.j2", "tests/__init__.py"), _TestModule)
 
 
 def _metamodel_context() -> dict[str, Any]:
@@ -137,29 +114,26 @@ def _metamodel_context() -> dict[str, Any]:
     return {"packages": packages}
 
 
-class _Diagram(Task):
-    element_type = "metamodel"
-
-    def artefacts(self, root: Any, **context: Any) -> Any:
-        yield Artefact(self.path, self.render(root, **context), self.generator.target)
-
-    path = ""
+_Dot = single("metamodel.dot.j2", "metamodel.dot")
 
 
-class _PlantUml(_Diagram):
-    template_name = "metamodel.puml.j2"
-    path = "metamodel.puml"
+class _Svg(Task):
+    """The DOT diagram laid out by Graphviz (no file where ``dot`` is not installed)."""
 
+    path = "metamodel.svg"
 
-class _Dot(_Diagram):
-    template_name = "metamodel.dot.j2"
-    path = "metamodel.dot"
+    def elements(self, root: Any, **context: Any) -> list[str]:
+        svg = _svg(_Dot(self.generator).render(root, **context))
+        return [svg] if svg is not None else []
+
+    def render(self, element: str, **context: Any) -> str:
+        return element
 
 
 class ClassDiagram(Generator):
     target = "class_diagram"
     description = "class diagram of the metamodel (PlantUML, DOT, SVG with graphviz)"
-    tasks = (_PlantUml, _Dot)
+    tasks = (single("metamodel.puml.j2", "metamodel.puml"), _Dot, _Svg)
 
     def folder(self, root: Any) -> str:
         return "metamodel"
@@ -170,21 +144,17 @@ class ClassDiagram(Generator):
         ctx.update(_metamodel_context())
         return ctx
 
-    def artefacts(self, root: Any, source: str) -> list[Artefact]:
-        out = super().artefacts(root, source)
-        svg = _svg(next(a.text for a in out if a.path == "metamodel.dot"))
-        if svg is not None:
-            out.append(Artefact("metamodel.svg", svg, self.target))
-        return out
-
 
 class _Report(Task):
     """The Table II report of the program."""
 
     fmt = "md"
 
-    def artefacts(self, root: Any, **context: Any) -> Any:
-        yield Artefact(f"{context['package']}.tasks.{self.fmt}", render_report(root, self.fmt), self.generator.target)
+    def filename_for_element(self, element: Any, **context: Any) -> str:
+        return f"{context['package']}.tasks.{self.fmt}"
+
+    def render(self, element: Any, **context: Any) -> str:
+        return render_report(element, self.fmt)
 
 
 class _ReportHtml(_Report):
@@ -214,12 +184,18 @@ class _AndOrDot(Task):
     No SVG here: graphviz needs tens of seconds to lay out the Cranfield graph
     (``highlap plan`` writes one; ``dot -Tsvg`` makes it from this file)."""
 
-    def artefacts(self, root: Any, **context: Any) -> Any:
+    def elements(self, root: Any, **context: Any) -> list[Any]:
         graph = _graph_of(root)
         if graph is None:
             raise CodegenError("the task program refers to no plan; decompose a planned assembly",
                                *location(root))
-        yield Artefact(f"{context['package']}.andor.dot", render_dot(graph), self.generator.target)
+        return [graph]
+
+    def filename_for_element(self, element: Any, **context: Any) -> str:
+        return f"{context['package']}.andor.dot"
+
+    def render(self, element: Any, **context: Any) -> str:
+        return render_dot(element)
 
 
 class AndOrDot(_ProgramGenerator):
@@ -231,11 +207,14 @@ class AndOrDot(_ProgramGenerator):
 class _PlanText(Task):
     """The HighLAP text of the chosen plan (Fig. 6)."""
 
-    def artefacts(self, root: Any, **context: Any) -> Any:
-        graph = _graph_of(root)
-        if graph is not None:
-            yield Artefact(f"{context['package']}.plan.txt", render_plan_text(graph, root.plan),
-                           self.generator.target)
+    def elements(self, root: Any, **context: Any) -> list[Any]:
+        return [root.plan] if _graph_of(root) is not None else []
+
+    def filename_for_element(self, element: Any, **context: Any) -> str:
+        return f"{context['package']}.plan.txt"
+
+    def render(self, element: Any, **context: Any) -> str:
+        return render_plan_text(element.eContainer(), element)  # the plan in its AND/OR graph
 
 
 class PlanText(_ProgramGenerator):

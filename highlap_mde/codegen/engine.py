@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import json
 import os
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -33,6 +33,7 @@ from highlap_mde.model.resource import write_atomic
 
 __all__ = [
     "Task",
+    "single",
     "Generator",
     "Artefact",
     "GenerationResult",
@@ -55,34 +56,51 @@ class Artefact:
 
 
 class Task:
-    """Makes one artefact per element of ``element_type`` from ``template_name``."""
+    """Makes one artefact per element from ``template_name`` (pymultigen's task).
 
-    element_type: str = "TaskProgram"
+    The base class owns :meth:`artefacts`; a task says only what differs, through
+    the hooks: :meth:`elements` (what it makes a file for: the root by default),
+    :meth:`filename_for_element` (``path`` by default), :meth:`create_template_context`
+    and, for an artefact that no template makes, :meth:`render`.
+    """
+
     template_name: str = ""
+    #: the file of a task that makes one artefact, relative to the target's folder
+    path: str = ""
 
     def __init__(self, generator: Generator) -> None:
         self.generator = generator
 
-    def elements(self, root: Any) -> list[Any]:
+    def elements(self, root: Any, **context: Any) -> Iterable[Any]:
         """The elements this task makes an artefact for (the root by default)."""
-        if root.eClass.name == self.element_type:
-            return [root]
-        return [e for e in root.eAllContents() if e.eClass.name == self.element_type]
+        return [root]
 
-    def filename_for_element(self, element: Any) -> str:
-        raise NotImplementedError
+    def filename_for_element(self, element: Any, **context: Any) -> str:
+        """The artefact's path relative to the target's folder (:attr:`path` by default)."""
+        if not self.path:
+            raise NotImplementedError(f"{type(self).__name__} names no path for its artefacts")
+        return self.path
 
     def create_template_context(self, element: Any, **context: Any) -> dict[str, Any]:
+        """What the template sees for ``element``: the target's context and ``element``."""
         return {"element": element, **context}
 
     def render(self, element: Any, **context: Any) -> str:
+        """The artefact's text: the template rendered with :meth:`create_template_context`."""
         ctx = self.create_template_context(element, **context)
         return environment(self.generator.target).get_template(self.template_name).render(**ctx)
 
-    def artefacts(self, root: Any, **context: Any) -> Iterable[Artefact]:
-        for element in self.elements(root):
-            yield Artefact(self.filename_for_element(element), self.render(element, **context),
+    def artefacts(self, root: Any, **context: Any) -> Iterator[Artefact]:
+        """One artefact per element, in the order of :meth:`elements`."""
+        for element in self.elements(root, **context):
+            yield Artefact(self.filename_for_element(element, **context), self.render(element, **context),
                            self.generator.target)
+
+
+def single(template_name: str, path: str) -> type[Task]:
+    """The task that renders ``template_name`` once, for the root, into ``path``."""
+    return type(f"Single({path})", (Task,), {"template_name": template_name, "path": path,
+                                             "__doc__": f"``{path}`` from ``{template_name}``."})
 
 
 class Generator:

@@ -13,7 +13,7 @@ from typing import Any
 from highlap_mde.errors import Diagnostic
 
 __all__ = ["Outcome", "Log", "UsageError", "Command", "not_built", "NOT_BUILT", "model_name", "output_dir",
-           "DEFAULT_OUTPUT"]
+           "DEFAULT_OUTPUT", "add_plan_arguments"]
 
 
 class UsageError(Exception):
@@ -57,6 +57,13 @@ def model_name(path: str | os.PathLike[str]) -> str:
         if name.endswith(suffix):
             return name[: -len(suffix)]
     return Path(path).stem
+
+
+def add_plan_arguments(parser: argparse.ArgumentParser, output_help: str) -> None:
+    """MODEL and -o DIR of the commands that start from a plan (classify, decompose)."""
+    parser.add_argument("model", metavar="MODEL",
+                        help="an assembly model (*.assembly.xmi: planned first) or a saved plan (*.andor.xmi)")
+    parser.add_argument("-o", "--output", metavar="DIR", help=output_help)
 
 
 def output_dir(model: str | os.PathLike[str], option: str | None) -> Path:

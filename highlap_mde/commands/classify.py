@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from highlap_mde.commands._common import Log, Outcome, model_name
+from highlap_mde.commands._common import Log, Outcome, add_plan_arguments, model_name
 from highlap_mde.errors import Diagnostic
 from highlap_mde.model.resource import ModelSet
 
@@ -14,10 +14,7 @@ HELP = "classify the hyperarcs of a plan into robot tasks (Fig. 5, Table I)"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("model", metavar="MODEL",
-                        help="an assembly model (*.assembly.xmi: planned first) or a saved plan (*.andor.xmi)")
-    parser.add_argument("-o", "--output", metavar="DIR",
-                        help="also write <name>.andor.xmi and the classified <name>.tasks.xmi into DIR")
+    add_plan_arguments(parser, "also write <name>.andor.xmi and the classified <name>.tasks.xmi into DIR")
 
 
 def tuple_text(doc: dict[str, object]) -> str:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from highlap_mde.commands._common import Log, Outcome, model_name, output_dir
+from highlap_mde.commands._common import Log, Outcome, add_plan_arguments, model_name, output_dir
 from highlap_mde.errors import Diagnostic
 from highlap_mde.model.resource import ModelSet, write_atomic
 
@@ -14,12 +14,9 @@ HELP = "decompose the robot tasks of a plan into skill primitives (Table II)"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("model", metavar="MODEL",
-                        help="an assembly model (*.assembly.xmi: planned first) or a saved plan (*.andor.xmi)")
-    parser.add_argument("-o", "--output", metavar="DIR",
-                        help="the output folder (default ./highlap-out/<name>/): <name>.andor.xmi, "
-                             "<name>.tasks.xmi, <name>.tasks.md, <name>.tasks.html and skill_library.xmi (the "
-                             "library the primitives trace to)")
+    add_plan_arguments(parser, "the output folder (default ./highlap-out/<name>/): <name>.andor.xmi, "
+                               "<name>.tasks.xmi, <name>.tasks.md, <name>.tasks.html and skill_library.xmi (the "
+                               "library the primitives trace to)")
     parser.add_argument("--library", metavar="FILE",
                         help="a skill library model to use instead of the shipped generators/skill_library.xmi")
 
