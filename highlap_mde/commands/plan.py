@@ -97,7 +97,8 @@ def run(args: argparse.Namespace, log: Log) -> Outcome:
     if not graph.plans:
         raise PlanningError(f"{model}: no feasible assembly plan: the AND/OR graph has {len(graph.nodes)} nodes "
                             f"and {len(graph.hyperarcs)} hyperarcs but the whole product cannot be reached; "
-                            f"check the relations and the geometry", str(model))
+                            f"check the relations and the geometry", str(model),
+                            diagnostics=result.infeasible)
     # everything is computed: now write, each file atomically
     written = []
     if args.write_contacts:

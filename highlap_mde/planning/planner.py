@@ -43,7 +43,7 @@ from highlap_mde.planning.stability import (
     equilibrium,
 )
 
-__all__ = ["PlanOptions", "ArcResult", "NodeResult", "PlanResult", "run_planner"]
+__all__ = ["PlanOptions", "ArcResult", "NodeResult", "PlanResult", "Rejection", "run_planner"]
 
 _AXES = np.array([[0, 0, 1], [0, 0, -1], [1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0]], float)
 
@@ -82,6 +82,25 @@ class ArcResult:
     relations: list[Any]
 
 
+@dataclass(frozen=True)
+class Rejection:
+    """Why one cut, with ``active`` as the moving half, became no hyperarc (masks over the
+    component indices). Kept only to explain a model that has no feasible plan
+    (:mod:`highlap_mde.planning.diagnosis`).
+
+    ``reason``: ``hierarchy`` (a half splits a subassembly of H), ``fixed`` (both halves
+    hold a fixed part), ``point`` (the contacts leave no translation), ``empty`` (the
+    halves interpenetrate in the assembled pose), ``unstable`` (a half is stable in no
+    orientation, with ``stable_only``), ``collision`` (the sweep along each of
+    ``directions``, unit vectors in the world frame, hits the other half)."""
+
+    parent: int
+    active: int
+    passive: int
+    reason: str
+    directions: tuple[tuple[float, float, float], ...] = ()
+
+
 @dataclass
 class NodeResult:
     mask: int
@@ -104,6 +123,8 @@ class PlanResult:
     warnings: list[Any] = field(default_factory=list)
     timings: dict[str, float] = field(default_factory=dict)
     contacts: list[Contact] = field(default_factory=list)
+    #: when there is no plan: located diagnostics naming the cuts nearest the root that fail, and why
+    infeasible: list[Any] = field(default_factory=list)
 
     def names(self, mask: int) -> list[str]:
         return [self.components[i].name for i in bits(mask)]
@@ -146,6 +167,8 @@ class _Context:
         self._pair_points: dict[tuple[int, int], tuple[np.ndarray, ...]] = {}
         self._bodies: list[Body] | None = None
         self.checker: Any = None
+        #: the rejected cuts of each node (by parent mask), for the error of an infeasible model
+        self.rejections: dict[int, list[Rejection]] = {}
         self.timings: dict[str, float] = {"contacts": 0.0, "geometry": 0.0, "lds": 0.0, "sweeps": 0.0,
                                           "stability": 0.0, "enumeration": 0.0, "search": 0.0}
         self.hierarchy = self._hierarchy_groups()
@@ -311,10 +334,20 @@ class _Context:
         return self.weights["stability"] * (1.0 - self.stability(mask).fraction)
 
     # ------------------------------------------------------------------ one cut
+    def reject(self, parent: int, active: int, passive: int, reason: str,
+               directions: list[np.ndarray] | tuple[()] = ()) -> None:
+        """Record why a cut is no hyperarc (see :class:`Rejection`)."""
+        dirs = tuple((float(d[0]), float(d[1]), float(d[2])) for d in directions)
+        self.rejections.setdefault(parent, []).append(Rejection(parent, active, passive, reason, dirs))
+
     def evaluate(self, parent: int, a: int, b: int) -> ArcResult | None:
+        if self.hierarchy and not (self.allowed(a) and self.allowed(b)):
+            self.reject(parent, a, b, "hierarchy")
+            return None
         roles = []
         if self.fixed & a:
             if self.fixed & b:
+                self.reject(parent, a, b, "fixed")
                 return None  # both halves hold fixed parts: neither can move
             roles.append((b, a))
         elif self.fixed & b:
@@ -344,15 +377,18 @@ class _Context:
             return ArcResult(parent, active, passive, ds.kind, central, {k: 0.0 for k in cost_model.CRITERIA}, 0.0,
                              rel)
         if ds.kind == "point":
+            self.reject(parent, active, passive, "point")
             return None
         assert self.checker is not None
         t0 = time.perf_counter()
         moving, other = list(bits(active)), list(bits(passive))
         if self.checker.interpenetrates(moving, other):
             self.timings["sweeps"] += time.perf_counter() - t0
+            self.reject(parent, active, passive, "empty")
             return None  # the local depart space is empty: the halves overlap in place
         if self.options.stable_only and (self.stability(active).kind == "NONE"
                                          or self.stability(passive).kind == "NONE"):
+            self.reject(parent, active, passive, "unstable")
             return None
         candidates = self._candidates(ds, passive)
         depart: np.ndarray | None = None
@@ -362,6 +398,7 @@ class _Context:
                 break
         self.timings["sweeps"] += time.perf_counter() - t0
         if depart is None:
+            self.reject(parent, active, passive, "collision", candidates)
             return None
         terms = self.terms(parent, active, passive, depart)
         return ArcResult(parent, active, passive, ds.kind, depart, terms,
@@ -474,8 +511,8 @@ def run_planner(assembly: Any, options: PlanOptions | None = None) -> PlanResult
         ctx.geometry()
     progress = options.progress if len(ctx.components) > 12 else None
     t0 = time.perf_counter()
-    enum = enumerate_nodes(ctx.graph, accept=ctx.evaluate, allowed=ctx.allowed if ctx.hierarchy else None,
-                           progress=progress)
+    # the hierarchy is checked in ctx.evaluate, so that a cut it forbids is recorded as such
+    enum = enumerate_nodes(ctx.graph, accept=ctx.evaluate, progress=progress)
     nodes = {m: NodeResult(m, None if options.connectivity_only else ctx.stability(m),
                            ctx.node_cost(m)) for m in enum.nodes}
     ctx.timings["enumeration"] = time.perf_counter() - t0 - ctx.timings["lds"] - ctx.timings["sweeps"] \
@@ -494,6 +531,11 @@ def run_planner(assembly: Any, options: PlanOptions | None = None) -> PlanResult
     count = count_plans(arcs, enum.root)
     ctx.timings["search"] = time.perf_counter() - t0
     ctx.timings["total"] = time.perf_counter() - t_start
+    infeasible: list[Any] = []
+    if not plans:
+        from highlap_mde.planning.diagnosis import explain_infeasible
+
+        infeasible = explain_infeasible(ctx, enum.root, nodes, arcs)
     return PlanResult(ctx.components, ctx.graph, enum, nodes, arcs, plans, count, ctx.weights, warnings,
-                      ctx.timings, ctx.contacts)
+                      ctx.timings, ctx.contacts, infeasible)
 
