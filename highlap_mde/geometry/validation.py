@@ -12,7 +12,9 @@ solid's mesh is checked here, in the world frame of the assembled product (metre
   :func:`highlap_mde.geometry.csg.component_mesh`. The axis point of a shaft lies
   inside the material and that of a hole in the air, so for these two the points
   checked are on the cylinder wall (radius r from the axis), which also checks the
-  radius and the direction of z.
+  radius and the direction of z;
+* the assembled solids do not interpenetrate (:mod:`highlap_mde.geometry.interference`),
+  once the other checks pass.
 
 Validators collect all diagnostics rather than stopping at the first.
 """
@@ -53,7 +55,13 @@ def has_errors(diagnostics: list[Diagnostic]) -> bool:
 def check_model(root: Any) -> list[Diagnostic]:
     """The semantic and the geometric findings of a loaded model, by file and line
     (``[]`` for a root that is not an assembly)."""
-    return sorted(check_semantics(root) + check_on_solid(root), key=lambda d: (d.file, d.line))
+    found = check_semantics(root) + check_on_solid(root)
+    if root is not None and root.eClass.name == "Assembly" and not has_errors(found):
+        # the solids are sound: do they interpenetrate where they are assembled?
+        from highlap_mde.geometry.interference import interference_diagnostics
+
+        found += interference_diagnostics(root)
+    return sorted(found, key=lambda d: (d.file, d.line))
 
 
 def _diag(obj: Any, message: str) -> Diagnostic:
