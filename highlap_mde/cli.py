@@ -17,7 +17,7 @@ from typing import Any
 from highlap_mde import __version__
 from highlap_mde.commands import classify, decompose, examples, generate, plan, run, simulate, validate
 from highlap_mde.commands._common import Command, Log, Outcome, UsageError
-from highlap_mde.errors import Diagnostic, HighlapError
+from highlap_mde.errors import Diagnostic, HighlapError, terminal_lines
 
 __all__ = ["main", "Outcome", "COMMANDS", "UsageError", "Log"]
 
@@ -66,7 +66,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         diagnostics = exc.as_diagnostics()
         outcome = Outcome(
             {"ok": False, "error": exc.message, "diagnostics": [d.as_dict() for d in diagnostics]},
-            "\n".join(str(d) for d in diagnostics),
+            "\n".join(terminal_lines(diagnostics)),
             1,
         )
     except UsageError as exc:

@@ -18,7 +18,12 @@ __all__ = [
     "CodegenError",
     "SimulationError",
     "Diagnostic",
+    "TERMINAL_LIMIT",
+    "terminal_lines",
 ]
+
+#: the most diagnostics printed to a terminal; the rest are counted (``--json`` keeps all)
+TERMINAL_LIMIT = 100
 
 
 @dataclass(frozen=True)
@@ -49,6 +54,18 @@ class Diagnostic:
             "message": self.message,
             "path": self.path,
         }
+
+
+def terminal_lines(diagnostics: list[Diagnostic], limit: int = TERMINAL_LIMIT) -> list[str]:
+    """The gcc-style lines of ``diagnostics``, at most ``limit`` of them and then
+    ``... and N more`` (the ``--json`` document has all of them)."""
+    lines = [str(d) for d in diagnostics[:limit]]
+    if len(diagnostics) > limit:
+        rest = diagnostics[limit:]
+        errors = sum(d.severity == "error" for d in rest)
+        lines.append(f"... and {len(rest)} more ({errors} error(s), {len(rest) - errors} warning(s)); "
+                     f"--json lists them all")
+    return lines
 
 
 class HighlapError(Exception):

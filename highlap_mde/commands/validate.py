@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from highlap_mde.commands._common import Log, Outcome
+from highlap_mde.errors import terminal_lines
 
 NAME = "validate"
 HELP = ("check a model (assembly, AND/OR graph, task program or skill library): structure against "
@@ -20,7 +21,7 @@ def run(args: argparse.Namespace, log: Log) -> Outcome:
 
     diagnostics = [d for path in args.model for d in validate(path)]
     ok = not has_errors(diagnostics)
-    lines = [str(d) for d in diagnostics]
+    lines = terminal_lines(diagnostics)
     errors = sum(d.severity == "error" for d in diagnostics)
     warnings = len(diagnostics) - errors
     if ok:

@@ -373,11 +373,17 @@ class _Checker:
     # -- references ------------------------------------------------------
 
     def resolve_references(self, doc: _Document) -> None:
+        # a whole missing or unreadable document (e.g. a moved output folder) is one
+        # diagnostic at its first reference, with the count, not one per reference
+        unreadable: dict[str, list[_Ref]] = {}
         for ref in doc.refs:
             feat = ref.feat
             other: _Document | None = None
             if ref.href or "#" in ref.token:
                 target, why, other = self.external(doc, ref.token)
+                if target is None and other is None and why in self.others.values():
+                    unreadable.setdefault(why, []).append(ref)
+                    continue
             else:
                 target, why = self.fragment(doc, ref.token)
             if other is not None and other.errors and other.real not in self.reported:
@@ -394,6 +400,12 @@ class _Checker:
                 self.error(doc, ref.line, f"reference '{feat.name}' -> '{ref.token}' points to "
                            f"{_a(target.eclass.name)} at {target.path}; expected {_a(feat.eType.name)}",
                            ref.node.path)
+        for why, refs in unreadable.items():
+            head = refs[0]
+            count = (f"{len(refs)} references of this file point into it, the first here" if len(refs) > 1
+                     else "the only reference to it")
+            self.error(doc, head.line, f"unresolved href '{head.feat.name}' -> '{head.token}': {why}; {count} "
+                       f"(a moved or deleted file: put it back or fix the hrefs)", head.node.path)
 
     def fragment(self, doc: _Document, frag: str) -> tuple[_Node | None, str]:
         """The element an intra-file fragment names: an xmi:id or ``//@feature.index/...``."""
