@@ -267,7 +267,7 @@ def test_each_action_kind_commands_the_robot_itself() -> None:
 
     task = TaskSpec("T", "PutDown", (Primitive("find", LocateObject("ghost")),), frames=dict(FRAMES))
     out = run_task(Blind(), task).outcomes[0]
-    assert out.status is Status.ERROR and "ghost not found" in out.message
+    assert out.status is Status.FAILURE and "ghost not found" in out.message
 
 
 def test_a_position_property_is_parsed_once_for_reading_and_comparing() -> None:
@@ -279,3 +279,55 @@ def test_a_position_property_is_parsed_once_for_reading_and_comparing() -> None:
         parse_position("TCP.q")
     with pytest.raises(ConditionError, match=r"S_Ip\(elbow\) is not in the vocabulary"):
         parse_position("elbow")
+
+
+class _Misfed(KinematicRobot):
+    """The feeder put the part 2.5 mm and 3 degrees off the pose the task expects."""
+
+    TURN = Frame(0.0, 0.0, 0.0, 0.99965732, 0.0, 0.0, 0.02617695)  # 3 degrees about z
+
+    def begin_task(self, task: TaskSpec) -> None:
+        super().begin_task(task)
+        self.part = task.frames["grasp"].translated((0.002, -0.0015, 0.0)) @ self.TURN
+
+
+def _pick(locate: bool) -> TaskSpec:
+    from highlap_mde.runtime import LocateObject, OperateTool, all_of
+
+    held = all_of(Ep("peg") == "interrupt", Ig("gripper") == "on")
+    prims = [Primitive("Locate part", LocateObject("Peg"), goal=any_of(Ep("object") == frame("grasp"),
+                                                                        St("move") == "TimeOut"))] if locate else []
+    prims += [
+        Primitive("to approach grasp", Move("approach_grasp", FRAMES["approach_grasp"]),
+                  goal=Ip("gripper") == frame("approach_grasp")),
+        Primitive("to grasp", Move("grasp", FRAMES["grasp"]), goal=Ep("peg") == "interrupt"),
+        Primitive("close", OperateTool(True), start=Ep("peg") == "interrupt", goal=Ig("gripper") == "on"),
+        Primitive("lift", Move("depart_grasp", FRAMES["depart_grasp"]), start=held,
+                  goal=Ip("gripper") == frame("depart_grasp")),
+    ]
+    return TaskSpec("pick", "PegInHole", tuple(prims), frames=dict(FRAMES), parameters={"timeout": 3.0})
+
+
+def test_locate_object_moves_the_grasp_to_the_part_where_it_lies() -> None:
+    robot = _Misfed()
+    report = run_task(robot, _pick(locate=True))
+    assert report.ok, report.message
+    # the TCP grasped the part where it was, turned with it, and lifted it along the moved frames
+    assert robot.held and robot.tcp.distance(FRAMES["depart_grasp"]) == pytest.approx(0.0025, abs=1e-6)
+    assert robot.tcp.angle(FRAMES["depart_grasp"]) == pytest.approx(0.05236, abs=1e-4)
+    assert report.outcomes[0].fired == "S_Ep(object) = grasp"
+
+
+def test_without_locate_object_the_grasp_misses_a_misfed_part() -> None:
+    report = run_task(_Misfed(), _pick(locate=False))
+    assert not report.ok and report.outcomes[-1].label == "to grasp" and report.status == "timeout"
+
+
+def test_a_part_the_camera_does_not_see_ends_the_task_with_failure() -> None:
+    class Gone(KinematicRobot):
+        def locate_object(self, name: str) -> Frame | None:
+            return None
+
+    report = run_task(Gone(), _pick(locate=True))
+    assert report.status == "failure" and report.outcomes[-1].label == "Locate part"
+    assert "Peg not found" in report.message

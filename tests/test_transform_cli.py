@@ -42,13 +42,13 @@ def test_decompose_writes_the_models_and_the_report(plan_file, tmp_path, capsys)
     assert code == 0, err
     doc = json.loads(out)
     task = doc["tasks"][0]
-    assert task["type"] == "Peg-In-Hole" and len(task["primitives"]) == 11
-    inserting = task["primitives"][8]
+    assert task["type"] == "Peg-In-Hole" and len(task["primitives"]) == 12
+    inserting = task["primitives"][9]
     assert inserting == {
         "label": "Inserting peg", "action": "HybridMove", "target": "assembly", "sensors": ["Ep", "Ig", "Ef", "Ip"],
         "start": "S_Ep(peg) = interrupt ∧ S_Ig(gripper) = on ∧ S_Ef(TCP) ≥ epsilon ∧ S_Ip(peg_tip.z) < hole_topz",
         "goal": "S_Ep(peg) = no_peg ∨ S_Ip(peg_tip) = in_hole", "coc": "Tip", "cf": ["tx", "ty", "rx", "ry"]}
-    assert task["primitives"][2]["action"] == "OperateTool" and task["primitives"][2]["target"] == "on"
+    assert task["primitives"][3]["action"] == "OperateTool" and task["primitives"][3]["target"] == "on"
     names = sorted(p.name for p in out_dir.iterdir())
     assert names == ["blind_hole.andor.xmi", "blind_hole.tasks.html", "blind_hole.tasks.md", "blind_hole.tasks.xmi",
                      "skill_library.xmi"]

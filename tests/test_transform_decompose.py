@@ -35,13 +35,13 @@ def param(task, name):
     return next(p.value for p in task.parameters if p.name == name)
 
 
-def test_peg_in_hole_has_the_eleven_primitives_of_table_ii(tmp_path):
+def test_peg_in_hole_has_the_eleven_primitives_of_table_ii_after_locating_the_part(tmp_path):
     _, _, program, diagnostics = decomposed("peg_in_hole", tmp_path)
     assert diagnostics == []
     task = program.tasks[0]
     library = program.library
     template = template_for(library, "PegInHole")
-    assert len(task.primitives) == 11
+    assert len(task.primitives) == 12 and task.primitives[0].label == "Locate part"
     for sp, pt in zip(task.primitives, template.primitives, strict=True):
         assert sp.template is pt  # trace link
         assert sp.label == pt.label
@@ -49,11 +49,11 @@ def test_peg_in_hole_has_the_eleven_primitives_of_table_ii(tmp_path):
         assert all(s in program.sensors for s in sp.sensors)  # the program's sensors, not the library's
         assert render(sp.start) == render(pt.start) and render(sp.goal) == render(pt.goal)
         assert all(c.sensor in program.sensors for cond in (sp.start, sp.goal) for c in comparisons(cond))
-    approaching = task.primitives[5]
+    approaching = task.primitives[6]
     assert [s.label for s in approaching.successors] == ["Inserting peg", "Transfer hole to depart hole (departing)"]
     assert all(s in task.primitives for s in approaching.successors)
-    assert [s.label for s in task.primitives[7].successors] == ["Transfer approach hole to hole (approaching)"]
-    inserting = task.primitives[8]
+    assert [s.label for s in task.primitives[8].successors] == ["Transfer approach hole to hole (approaching)"]
+    inserting = task.primitives[9]
     assert inserting.centreOfCompliance.name == "Tip"
     assert [a.name for a in inserting.complianceFrame.freeAxes] == ["tx", "ty", "rx", "ry"]
 
@@ -74,7 +74,7 @@ def test_peg_in_hole_frames(tmp_path):
     assert np.allclose(frame_of(task, "depart_grasp"), frame_of(task, "approach_grasp"))
     # the tip (the shaft's free end, z = -0.01) reaches the hole entry (z = 0.02): 30 mm above assembly
     assert frame_of(task, "hole")[:3, 3] == pytest.approx([0.0, 0.0, 0.05])
-    tip = task.primitives[8].centreOfComplianceFrame
+    tip = task.primitives[9].centreOfComplianceFrame
     assert (tip.x, tip.y, tip.z) == pytest.approx((0.0, 0.0, 0.03))  # along the TCP's z (down)
     hole_tip = frame_of(task, "hole") @ np.array([tip.x, tip.y, tip.z, 1.0])
     assert hole_tip[:3] == pytest.approx([0.0, 0.0, 0.02])
@@ -107,8 +107,8 @@ def test_parameters_defaults_derived_and_overrides(tmp_path):
     assert len(names) == len(set(names))
 
 
-@pytest.mark.parametrize("fixture, count", [("blind_hole", 11), ("two_pegs", 10), ("screw", 11),
-                                            ("put_down", 8), ("corner", 10)])
+@pytest.mark.parametrize("fixture, count", [("blind_hole", 12), ("two_pegs", 11), ("screw", 12),
+                                            ("put_down", 9), ("corner", 11)])
 def test_every_type_decomposes(fixture, count, tmp_path):
     _, _, program, diagnostics = decomposed(fixture, tmp_path)
     assert [d for d in diagnostics if d.severity == "error"] == []
@@ -179,8 +179,8 @@ def test_alignment_one_guarded_move_per_face_support_first(tmp_path):
     _, _, program, _ = decomposed("corner", tmp_path)
     task = program.tasks[0]
     labels = [sp.label for sp in task.primitives]
-    assert labels[5:7] == ["Move against face 1 (guarded)", "Move against face 2 (guarded)"]
-    m1, m2 = task.primitives[5], task.primitives[6]
+    assert labels[6:8] == ["Move against face 1 (guarded)", "Move against face 2 (guarded)"]
+    m1, m2 = task.primitives[6], task.primitives[7]
     assert m1.template is m2.template
     assert m1.complianceFrame.frameName == "face_1" and m2.complianceFrame.frameName == "face_2"
     assert "S_Ef(face_2) ≥ epsilon" in render(m2.goal)
@@ -236,14 +236,14 @@ def test_editing_the_library_changes_the_decomposition(tmp_path):
     _, _, program, _ = decomposed("put_down", tmp_path / "run", library=library)
     task = program.tasks[0]
     labels = [sp.label for sp in task.primitives]
-    assert len(labels) == 7 and "Transfer grasp to depart grasp" not in labels
+    assert len(labels) == 8 and "Transfer grasp to depart grasp" not in labels
     assert param(task, "epsilon") == 7.25
-    assert "S_Ip(gripper) = grasp" in render(task.primitives[3].start)
+    assert "S_Ip(gripper) = grasp" in render(task.primitives[4].start)
     assert frame_of(task, "approach_place")[2, 3] == pytest.approx(0.02 + 0.1)
     # the shipped library is untouched
     (tmp_path / "run2").mkdir()
     _, _, again, _ = decomposed("put_down", tmp_path / "run2")
-    assert len(again.tasks[0].primitives) == 8 and param(again.tasks[0], "epsilon") == 2.0
+    assert len(again.tasks[0].primitives) == 9 and param(again.tasks[0], "epsilon") == 2.0
 
 
 def test_a_typo_in_the_library_is_a_warning(tmp_path):
@@ -284,7 +284,7 @@ def test_task_model_round_trip(tmp_path):
     assert program_document(loaded, primitives=True) == program_document(program, primitives=True)
     task = loaded.tasks[0]
     assert task.hyperarc.number == 1 and task.hyperarc.eClass.name == "Hyperarc"
-    assert task.primitives[0].template.label == "Transfer init to approach grasp"
+    assert task.primitives[1].template.label == "Transfer init to approach grasp"
     assert loaded.plan.eClass.name == "AssemblyPlan" and loaded.assembly.name == "peg_in_hole"
     fresh.save(loaded, target)
     assert target.read_bytes() == first  # canonical: saving again gives the same bytes
@@ -306,9 +306,9 @@ def test_report_renders_table_ii(tmp_path):
     assert ("| HybridMove (assembly) | Ep Ig Ef Ip | S_Ep(peg) = interrupt ∧ S_Ig(gripper) = on ∧ "
             "S_Ef(TCP) ≥ epsilon ∧ S_Ip(peg_tip.z) < hole_topz | S_Ep(peg) = no_peg ∨ S_Ip(peg_tip) = in_hole "
             "| Tip | tx, ty, rx, ry |") in md
-    assert md.count("| **") == 11
+    assert md.count("| **") == 12  # Locate part and the eleven rows of Table II
     html = render_report(program, "html")
-    assert html.count('<th class="label" colspan="6">') == 11
+    assert html.count('<th class="label" colspan="6">') == 12
     assert "<td>S_Ip(TCP.z) ≥ hole_topz</td>" not in html  # conditions are whole cells
     assert "&lt;" in html  # '<' of a condition is escaped
     etree.fromstring(html.replace("<!DOCTYPE html>", "").encode(), etree.HTMLParser())

@@ -8,7 +8,13 @@ from lxml import etree
 from highlap_mde.errors import TransformError
 from highlap_mde.model.resource import ModelSet, serialize
 from highlap_mde.transform.expressions import render
-from highlap_mde.transform.library import default_library_path, library_parameters, load_library, template_for
+from highlap_mde.transform.library import (
+    default_library_path,
+    library_parameters,
+    load_library,
+    template_for,
+    write_library_without_locate,
+)
 from highlap_mde.transform.report import action_text
 
 # Table II of the paper, row by row, in the vocabulary of docs/skill-primitives.md:
@@ -61,9 +67,27 @@ def library():
     return load_library()
 
 
-def test_peg_in_hole_is_table_ii_exactly(library):
+#: the shipped library's one edit of Table II: LocateObject before the grasp
+LOCATE = ("Locate part", "LocateObject (active)", "Ip Ig Ep St", "S_Ip(gripper) = init ∧ S_Ig(gripper) = off",
+          "S_Ep(object) = grasp ∨ S_St(move) = TimeOut", "TCP", "")
+
+
+def test_peg_in_hole_is_table_ii_with_locate_before_the_grasp(library):
     template = template_for(library, "PegInHole")
-    assert [row(p) for p in template.primitives] == TABLE_II
+    assert [row(p) for p in template.primitives] == [LOCATE, *TABLE_II]
+
+
+def test_without_the_locate_edit_peg_in_hole_is_table_ii_exactly(tmp_path):
+    paper = load_library(write_library_without_locate(tmp_path / "paper.xmi"))
+    assert [row(p) for p in template_for(paper, "PegInHole").primitives] == TABLE_II
+    for template in paper.templates:
+        assert all(p.label != "Locate part" for p in template.primitives)
+
+
+def test_every_template_locates_the_part_before_it_moves_to_grasp(library):
+    for template in library.templates:
+        labels = [p.label for p in template.primitives]
+        assert labels.index("Locate part") + 1 == labels.index("Transfer init to approach grasp"), template.taskType
 
 
 def test_peg_in_hole_search_loop(library):
@@ -90,7 +114,7 @@ def test_one_template_per_task_type_and_the_sensors_of_section_v_c(library):
 def test_other_templates_have_their_designed_steps(library):
     labels = {t.taskType.name: [p.label for p in t.primitives] for t in library.templates}
     assert "Transfer approach place to place (guarded)" in labels["PutDown"]
-    assert labels["PegInHoleN"][5:8] == ["Transfer approach hole to hole (first contact)", "Align pegs",
+    assert labels["PegInHoleN"][6:9] == ["Transfer approach hole to hole (first contact)", "Align pegs",
                                          "Inserting pegs"]
     assert labels["Screwing"][0] == "Change to screw driver" and labels["Screwing"][-1] == "Change back to gripper"
     screwing = {p.label: p for p in template_for(library, "Screwing").primitives}["Screwing"]
@@ -141,13 +165,14 @@ def test_two_templates_for_one_type_is_a_located_error(tmp_path):
 def test_a_copy_of_the_library_loads(tmp_path):
     shutil.copy(default_library_path(), tmp_path / "lib.xmi")
     lib = load_library(tmp_path / "lib.xmi")
-    assert len(template_for(lib, "PegInHole").primitives) == 11
+    assert len(template_for(lib, "PegInHole").primitives) == 12
 
 
 def test_a_condition_reading_an_unlisted_sensor_is_a_located_error(tmp_path):
     target = tmp_path / "lib.xmi"
     tree = etree.parse(str(default_library_path()))
-    prim = tree.getroot().find("templates").find("primitives")  # Table II row 1: sensors Ip Ig St Sa Sf
+    prim = tree.getroot().find("templates").findall("primitives")[1]  # Table II row 1: sensors Ip Ig St Sa Sf
+    assert prim.get("label") == "Transfer init to approach grasp"
     prim.set("sensors", "Ig St Sa Sf")
     tree.write(str(target), xml_declaration=True, encoding="UTF-8")
     with pytest.raises(TransformError) as info:

@@ -16,6 +16,7 @@ from highlap_mde.runtime import (
     Frame,
     Ig,
     Ip,
+    LocateObject,
     Move,
     OperateTool,
     Primitive,
@@ -70,7 +71,26 @@ PARAMETERS = {
 }
 
 PRIMITIVES = (
-    # 1. Transfer init to approach grasp
+    # 1. Locate part
+    #    Added to Table II for parts that are not fed exactly: the external position sensor (a
+    #    camera) measures the part before the grasp, so approach_grasp, grasp and depart_grasp
+    #    follow it where it lies (the goal: the located part is at the grasp frame so moved); the
+    #    insertion search absorbs what the measurement misses. A part the camera does not see ends
+    #    the task (failure).
+    Primitive(
+        "Locate part",
+        LocateObject("Sideplate1"),
+        sensors=("Ip", "Ig", "Ep", "St"),
+        start=all_of(
+            Ip("gripper") == frame("init"),
+            Ig("gripper") == "off",
+        ),
+        goal=any_of(
+            Ep("object") == frame("grasp"),
+            St("move") == "TimeOut",
+        ),
+    ),
+    # 2. Transfer init to approach grasp
     #    Table II row 1: free motion from the home pose init to above the part; the timer, emergency
     #    and destroy sensors bound it explicitly.
     Primitive(
@@ -91,7 +111,7 @@ PRIMITIVES = (
             Sf("destroy") == "On",
         ),
     ),
-    # 2. Transfer approach grasp to grasp
+    # 3. Transfer approach grasp to grasp
     #    Table II row 2 (Move(Grasp_monitor)): down to the grasp pose, monitored by the light
     #    barrier between the jaws.
     Primitive(
@@ -104,7 +124,7 @@ PRIMITIVES = (
         ),
         goal=Ep("peg") == "interrupt",
     ),
-    # 3. Close gripper
+    # 4. Close gripper
     #    Table II row 3: close the jaws, compliant along and about the tool axis (tool frame) so the
     #    part pulls the gripper into line.
     Primitive(
@@ -118,7 +138,7 @@ PRIMITIVES = (
         goal=Ig("gripper") == "on",
         cf=ComplianceFrame("", None, ("tz", "rx", "ry")),
     ),
-    # 4. Transfer grasp to depart grasp
+    # 5. Transfer grasp to depart grasp
     #    Table II row 4: lift the part; the goal names approach_grasp as printed, so depart_grasp is
     #    bound to the pose of approach_grasp. Losing the part is a failure.
     Primitive(
@@ -134,7 +154,7 @@ PRIMITIVES = (
             Ip("gripper") == frame("approach_grasp"),
         ),
     ),
-    # 5. Transfer depart grasp to approach place
+    # 6. Transfer depart grasp to approach place
     #    Above the place, approach_offset along the normal of the AGAINST faces (the halfspace).
     Primitive(
         "Transfer depart grasp to approach place",
@@ -150,7 +170,7 @@ PRIMITIVES = (
             Ep("peg") == "no_peg",
         ),
     ),
-    # 6. Transfer approach place to place (guarded)
+    # 7. Transfer approach place to place (guarded)
     #    Guarded move against the depart direction until the contact force reaches epsilon; the
     #    target lies guard_overtravel beyond the place, compliant in tilt so the faces settle flat.
     Primitive(
@@ -169,7 +189,7 @@ PRIMITIVES = (
         ),
         cf=ComplianceFrame("", None, ("tz", "rx", "ry")),
     ),
-    # 7. Open gripper
+    # 8. Open gripper
     #    Release the part on its support.
     Primitive(
         "Open gripper",
@@ -182,7 +202,7 @@ PRIMITIVES = (
         ),
         goal=Ig("gripper") == "off",
     ),
-    # 8. Transfer to depart assembly
+    # 9. Transfer to depart assembly
     #    Retreat along the depart direction.
     Primitive(
         "Transfer to depart assembly",

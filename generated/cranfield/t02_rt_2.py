@@ -17,6 +17,7 @@ from highlap_mde.runtime import (
     HybridMove,
     Ig,
     Ip,
+    LocateObject,
     Move,
     OperateTool,
     Primitive,
@@ -75,7 +76,26 @@ PARAMETERS = {
 }
 
 PRIMITIVES = (
-    # 1. Transfer init to approach grasp
+    # 1. Locate part
+    #    Added to Table II for parts that are not fed exactly: the external position sensor (a
+    #    camera) measures the part before the grasp, so approach_grasp, grasp and depart_grasp
+    #    follow it where it lies (the goal: the located part is at the grasp frame so moved); the
+    #    insertion search absorbs what the measurement misses. A part the camera does not see ends
+    #    the task (failure).
+    Primitive(
+        "Locate part",
+        LocateObject("Spacer1"),
+        sensors=("Ip", "Ig", "Ep", "St"),
+        start=all_of(
+            Ip("gripper") == frame("init"),
+            Ig("gripper") == "off",
+        ),
+        goal=any_of(
+            Ep("object") == frame("grasp"),
+            St("move") == "TimeOut",
+        ),
+    ),
+    # 2. Transfer init to approach grasp
     #    Table II row 1: free motion from the home pose init to above the part; the timer, emergency
     #    and destroy sensors bound it explicitly.
     Primitive(
@@ -96,7 +116,7 @@ PRIMITIVES = (
             Sf("destroy") == "On",
         ),
     ),
-    # 2. Transfer approach grasp to grasp
+    # 3. Transfer approach grasp to grasp
     #    Table II row 2 (Move(Grasp_monitor)): down to the grasp pose, monitored by the light
     #    barrier between the jaws.
     Primitive(
@@ -109,7 +129,7 @@ PRIMITIVES = (
         ),
         goal=Ep("peg") == "interrupt",
     ),
-    # 3. Close gripper
+    # 4. Close gripper
     #    Table II row 3: close the jaws, compliant along and about the tool axis (tool frame) so the
     #    part pulls the gripper into line.
     Primitive(
@@ -123,7 +143,7 @@ PRIMITIVES = (
         goal=Ig("gripper") == "on",
         cf=ComplianceFrame("", None, ("tz", "rx", "ry")),
     ),
-    # 4. Transfer grasp to depart grasp
+    # 5. Transfer grasp to depart grasp
     #    Table II row 4: lift the part; the goal names approach_grasp as printed, so depart_grasp is
     #    bound to the pose of approach_grasp. Losing the part is a failure.
     Primitive(
@@ -139,7 +159,7 @@ PRIMITIVES = (
             Ip("gripper") == frame("approach_grasp"),
         ),
     ),
-    # 5. Transfer depart grasp to approach hole
+    # 6. Transfer depart grasp to approach hole
     #    Table II row 5 (Move(Approach_assembly)): to the tilted approach above the hole;
     #    approach_hole is bound to the pose of approach_hole_tilt, which the next row starts from.
     Primitive(
@@ -156,7 +176,7 @@ PRIMITIVES = (
             Ep("peg") == "no_peg",
         ),
     ),
-    # 6. Transfer approach hole to hole (approaching)
+    # 7. Transfer approach hole to hole (approaching)
     #    Table II row 6 (Move(hole_monitor)): the tilted part moves down toward the hole, monitored
     #    by the force sensor; the target lies beyond the contact (assembly) so that the contact, not
     #    the arrival, ends it. Table II prints the free axes as 'tz, ry, ry', read as tz, rx, ry (as
@@ -177,7 +197,7 @@ PRIMITIVES = (
         cf=ComplianceFrame("", None, ("tz", "rx", "ry")),
         successors=("Inserting peg", "Transfer hole to depart hole (departing)"),
     ),
-    # 7. Transfer hole to depart hole (departing)
+    # 8. Transfer hole to depart hole (departing)
     #    Table II row 7: the tip met the surface beside the hole; rise back to the tilted approach
     #    height (depart_tilt).
     Primitive(
@@ -195,7 +215,7 @@ PRIMITIVES = (
             Ip("TCP.z") >= frame("depart_hole_tilt"),
         ),
     ),
-    # 8. Transfer depart hole to approach hole-next (next_holeposition)
+    # 9. Transfer depart hole to approach hole-next (next_holeposition)
     #    Table II row 8: the next position of the square spiral search (computed by the runtime,
     #    step search_step) within searcharea_xy; then approaching again.
     Primitive(
@@ -214,7 +234,7 @@ PRIMITIVES = (
         ),
         successors=("Transfer approach hole to hole (approaching)",),
     ),
-    # 9. Inserting peg
+    # 10. Inserting peg
     #    Table II row 9: the tip is in the hole; a hybrid motion to the assembled depth, position
     #    controlled along the axis, compliant laterally and in tilt about the tip (the centre of
     #    compliance), so the part straightens into the hole.
@@ -236,7 +256,7 @@ PRIMITIVES = (
         coc_frame=Frame(0.0, 0.0, 0.016999999999999994, 1.0, 0.0, 0.0, 0.0),
         cf=ComplianceFrame("hole", Frame(-0.07, 0.0, 0.041999999999999996, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0), ("tx", "ty", "rx", "ry")),
     ),
-    # 10. Open gripper
+    # 11. Open gripper
     #    Table II row 10: release the part at the assembled depth.
     Primitive(
         "Open gripper",
@@ -249,7 +269,7 @@ PRIMITIVES = (
         ),
         goal=Ig("gripper") == "off",
     ),
-    # 11. Transfer to depart assembly
+    # 12. Transfer to depart assembly
     #    Table II row 11: retreat along the depart direction.
     Primitive(
         "Transfer to depart assembly",

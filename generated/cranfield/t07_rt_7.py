@@ -18,6 +18,7 @@ from highlap_mde.runtime import (
     HybridMove,
     Ig,
     Ip,
+    LocateObject,
     Move,
     OperateTool,
     Primitive,
@@ -76,7 +77,26 @@ PARAMETERS = {
 }
 
 PRIMITIVES = (
-    # 1. Transfer init to approach grasp
+    # 1. Locate part
+    #    Added to Table II for parts that are not fed exactly: the external position sensor (a
+    #    camera) measures the part before the grasp, so approach_grasp, grasp and depart_grasp
+    #    follow it where it lies (the goal: the located part is at the grasp frame so moved); the
+    #    insertion search absorbs what the measurement misses. A part the camera does not see ends
+    #    the task (failure).
+    Primitive(
+        "Locate part",
+        LocateObject("SpacingPiece"),
+        sensors=("Ip", "Ig", "Ep", "St"),
+        start=all_of(
+            Ip("gripper") == frame("init"),
+            Ig("gripper") == "off",
+        ),
+        goal=any_of(
+            Ep("object") == frame("grasp"),
+            St("move") == "TimeOut",
+        ),
+    ),
+    # 2. Transfer init to approach grasp
     #    Table II row 1: free motion from the home pose init to above the part; the timer, emergency
     #    and destroy sensors bound it explicitly.
     Primitive(
@@ -97,7 +117,7 @@ PRIMITIVES = (
             Sf("destroy") == "On",
         ),
     ),
-    # 2. Transfer approach grasp to grasp
+    # 3. Transfer approach grasp to grasp
     #    Table II row 2 (Move(Grasp_monitor)): down to the grasp pose, monitored by the light
     #    barrier between the jaws.
     Primitive(
@@ -110,7 +130,7 @@ PRIMITIVES = (
         ),
         goal=Ep("peg") == "interrupt",
     ),
-    # 3. Close gripper
+    # 4. Close gripper
     #    Table II row 3: close the jaws, compliant along and about the tool axis (tool frame) so the
     #    part pulls the gripper into line.
     Primitive(
@@ -124,7 +144,7 @@ PRIMITIVES = (
         goal=Ig("gripper") == "on",
         cf=ComplianceFrame("", None, ("tz", "rx", "ry")),
     ),
-    # 4. Transfer grasp to depart grasp
+    # 5. Transfer grasp to depart grasp
     #    Table II row 4: lift the part; the goal names approach_grasp as printed, so depart_grasp is
     #    bound to the pose of approach_grasp. Losing the part is a failure.
     Primitive(
@@ -140,7 +160,7 @@ PRIMITIVES = (
             Ip("gripper") == frame("approach_grasp"),
         ),
     ),
-    # 5. Transfer depart grasp to approach hole
+    # 6. Transfer depart grasp to approach hole
     #    As Table II row 5: to the tilted approach above the holes (the hole frame is that of the
     #    peg that engages first).
     Primitive(
@@ -157,7 +177,7 @@ PRIMITIVES = (
             Ep("peg") == "no_peg",
         ),
     ),
-    # 6. Transfer approach hole to hole (first contact)
+    # 7. Transfer approach hole to hole (first contact)
     #    The tilted part moves down until its leading edge touches (first contact); no spiral
     #    search: with n pegs the contact force does not tell which peg missed, so a missed first
     #    contact is a timeout failure.
@@ -177,7 +197,7 @@ PRIMITIVES = (
         ),
         cf=ComplianceFrame("", None, ("tz", "rx", "ry")),
     ),
-    # 7. Align pegs
+    # 8. Align pegs
     #    Rotate back from the tilt to the untilted hole pose about the tip while pushing along the
     #    axis (tz force controlled with insertion_force) and complying laterally, until every peg
     #    has entered its hole (all n engage together).
@@ -199,7 +219,7 @@ PRIMITIVES = (
         coc_frame=Frame(0.0, 0.0, 0.0024999999999999988, 1.0, 0.0, 0.0, 0.0),
         cf=ComplianceFrame("hole", Frame(0.0, 0.0, 0.0465, 0.0, 0.0, 1.0, 0.0), ("tx", "ty", "tz")),
     ),
-    # 8. Inserting pegs
+    # 9. Inserting pegs
     #    As Table II row 9, for all pegs at once: position controlled along the axis, compliant
     #    laterally and in tilt about the tip.
     Primitive(
@@ -220,7 +240,7 @@ PRIMITIVES = (
         coc_frame=Frame(0.0, 0.0, 0.0024999999999999988, 1.0, 0.0, 0.0, 0.0),
         cf=ComplianceFrame("hole", Frame(0.0, 0.0, 0.0465, 0.0, 0.0, 1.0, 0.0), ("tx", "ty", "rx", "ry")),
     ),
-    # 9. Open gripper
+    # 10. Open gripper
     #    As Table II row 10.
     Primitive(
         "Open gripper",
@@ -233,7 +253,7 @@ PRIMITIVES = (
         ),
         goal=Ig("gripper") == "off",
     ),
-    # 10. Transfer to depart assembly
+    # 11. Transfer to depart assembly
     #    As Table II row 11.
     Primitive(
         "Transfer to depart assembly",

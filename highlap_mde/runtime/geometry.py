@@ -14,7 +14,7 @@ from highlap_mde.runtime.pose import Frame, Vec, add, cross, dot, norm, scale, s
 from highlap_mde.runtime.program import Move, TaskSpec
 from highlap_mde.runtime.vocabulary import COMPUTED_FRAMES
 
-__all__ = ["TaskGeometry", "DEFAULTS", "SEARCH_FRAMES", "spiral"]
+__all__ = ["TaskGeometry", "DEFAULTS", "SEARCH_FRAMES", "GRASP_FRAMES", "spiral"]
 
 #: parameter defaults when a task does not bind them (units as documented)
 DEFAULTS: dict[str, float] = {
@@ -31,6 +31,8 @@ DEFAULTS: dict[str, float] = {
 
 #: the frames shifted by the current offset while a search runs
 SEARCH_FRAMES = ("approach_hole_tilt", "hole", "assembly", "depart_hole_tilt")
+#: the frames that follow the part where LocateObject found it before the grasp
+GRASP_FRAMES = ("approach_grasp", "grasp", "depart_grasp")
 
 
 def spiral() -> Iterator[tuple[int, int]]:
@@ -66,6 +68,8 @@ class TaskGeometry:
         self.offset: Vec = (0.0, 0.0, 0.0)
         self.searching = False
         self._spiral = spiral()
+        # world transform from where the task expects the part to where it was located
+        self.located: Frame | None = None
 
     def _reference_frame(self) -> Frame | None:
         for name in ("hole", "assembly", "place"):
@@ -99,7 +103,18 @@ class TaskGeometry:
             raise KeyError(f"task {self.task.name} binds no frame {name!r}") from None
         if self.searching and name in SEARCH_FRAMES:
             return f.translated(self.offset)
+        if self.located is not None and name in GRASP_FRAMES:
+            return self.located @ f
         return f
+
+    def locate(self, pose: Frame) -> None:
+        """The part to be grasped was located: ``pose`` is the TCP pose that holds it
+        where it lies (``Robot.locate_object``). From now on the grasp frames are
+        mapped by ``T = pose · grasp⁻¹`` (world), the motion from the pose the task
+        expected to the located one, so the grasp follows the part."""
+        grasp = self.task.frames.get("grasp")
+        if grasp is not None:
+            self.located = pose @ grasp.inverse()
 
     def move_target(self, name: str, value: Frame | None) -> Frame | None:
         """Where a Move to the frame ``name`` (numeric ``value``, None when computed)
@@ -107,7 +122,7 @@ class TaskGeometry:
         search is exhausted); a search frame is shifted while a search runs."""
         if name in COMPUTED_FRAMES:
             return self.frame(name) if self.next_search_offset() else None
-        if value is None:
+        if value is None or (self.located is not None and name in GRASP_FRAMES):
             return self.frame(name)
         return value.translated(self.offset) if self.searching and name in SEARCH_FRAMES else value
 

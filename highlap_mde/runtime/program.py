@@ -139,8 +139,13 @@ class LocateObject(Action):
         return self.object
 
     def command(self, robot: Robot, geometry: TaskGeometry, primitive: Primitive) -> Refusal | None:
-        if robot.locate_object(self.object) is None:
-            return Status.ERROR, f"object {self.object} not found"
+        """Measure the part; before the grasp (jaws open) the grasp frames then follow it
+        (:meth:`TaskGeometry.locate`). A part the camera does not see is a failure."""
+        pose = robot.locate_object(self.object)
+        if pose is None:
+            return Status.FAILURE, f"object {self.object} not found"
+        if not robot.read().gripper_closed:
+            geometry.locate(pose)
         return None
 
 

@@ -84,7 +84,10 @@ class Robot(Protocol):
         ...
 
     def locate_object(self, name: str) -> Frame | None:
-        """The world frame of the component ``name``, None when it is not seen."""
+        """The component ``name`` as the external position sensor measures it, given
+        as the TCP pose (world) that holds it with the task's grasp (the same as
+        ``Readings.part_pose``); None when it is not seen. Before a grasp the runtime
+        moves the grasp frames by the difference to the task's ``grasp`` frame."""
         ...
 
     def step(self) -> None:

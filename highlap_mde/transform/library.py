@@ -18,14 +18,32 @@ from highlap_mde.errors import Diagnostic, TransformError
 from highlap_mde.model.resource import ModelSet, location
 from highlap_mde.transform.expressions import comparisons
 
-__all__ = ["load_library", "default_library_path", "template_for", "library_parameters", "LIBRARY_FILE"]
+__all__ = ["load_library", "default_library_path", "template_for", "library_parameters", "LIBRARY_FILE",
+           "LOCATE_LABEL", "write_library_without_locate"]
 
 LIBRARY_FILE = "skill_library.xmi"
+#: the label of the primitive the shipped library adds before each grasp (LocateObject)
+LOCATE_LABEL = "Locate part"
 
 
 def default_library_path() -> Path:
     """The library shipped with the package (``generators/skill_library.xmi``)."""
     return data_dir("generators") / LIBRARY_FILE
+
+
+def write_library_without_locate(target: str | os.PathLike[str], source: str | os.PathLike[str] | None = None) -> Path:
+    """Write ``source`` (the shipped library) without its ``Locate part`` primitives to
+    ``target``: the library as the paper gives it, which grasps where the model says the
+    part is (the edit a user would undo in Eclipse; used to compare both under noise)."""
+    from lxml import etree
+
+    tree = etree.parse(str(source or default_library_path()))
+    for element in tree.iter("primitives"):
+        if element.get("label") == LOCATE_LABEL:
+            element.getparent().remove(element)
+    out = Path(target)
+    tree.write(str(out), xml_declaration=True, encoding="UTF-8")
+    return out
 
 
 def load_library(path: str | os.PathLike[str] | None = None, models: ModelSet | None = None) -> Any:

@@ -55,6 +55,7 @@ TASKS = {
 #: the primitives of each task when the hole is found at once, in order
 NOMINAL = {
     "RT_1": (
+        "Locate part",
         "Transfer init to approach grasp",
         "Transfer approach grasp to grasp",
         "Close gripper",
@@ -65,6 +66,7 @@ NOMINAL = {
         "Transfer to depart assembly",
     ),
     "RT_2": (
+        "Locate part",
         "Transfer init to approach grasp",
         "Transfer approach grasp to grasp",
         "Close gripper",
@@ -76,6 +78,7 @@ NOMINAL = {
         "Transfer to depart assembly",
     ),
     "RT_3": (
+        "Locate part",
         "Transfer init to approach grasp",
         "Transfer approach grasp to grasp",
         "Close gripper",
@@ -87,6 +90,7 @@ NOMINAL = {
         "Transfer to depart assembly",
     ),
     "RT_4": (
+        "Locate part",
         "Transfer init to approach grasp",
         "Transfer approach grasp to grasp",
         "Close gripper",
@@ -98,6 +102,7 @@ NOMINAL = {
         "Transfer to depart assembly",
     ),
     "RT_5": (
+        "Locate part",
         "Transfer init to approach grasp",
         "Transfer approach grasp to grasp",
         "Close gripper",
@@ -109,6 +114,7 @@ NOMINAL = {
         "Transfer to depart assembly",
     ),
     "RT_6": (
+        "Locate part",
         "Transfer init to approach grasp",
         "Transfer approach grasp to grasp",
         "Close gripper",
@@ -120,6 +126,7 @@ NOMINAL = {
         "Transfer to depart assembly",
     ),
     "RT_7": (
+        "Locate part",
         "Transfer init to approach grasp",
         "Transfer approach grasp to grasp",
         "Close gripper",
@@ -132,6 +139,7 @@ NOMINAL = {
         "Transfer to depart assembly",
     ),
     "RT_8": (
+        "Locate part",
         "Transfer init to approach grasp",
         "Transfer approach grasp to grasp",
         "Close gripper",
@@ -143,6 +151,7 @@ NOMINAL = {
         "Transfer to depart assembly",
     ),
     "RT_9": (
+        "Locate part",
         "Transfer init to approach grasp",
         "Transfer approach grasp to grasp",
         "Close gripper",

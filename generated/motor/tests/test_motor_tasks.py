@@ -43,6 +43,7 @@ TASKS = {
 #: the primitives of each task when the hole is found at once, in order
 NOMINAL = {
     "RT_1": (
+        "Locate part",
         "Transfer init to approach grasp",
         "Transfer approach grasp to grasp",
         "Close gripper",
@@ -54,6 +55,7 @@ NOMINAL = {
         "Transfer to depart assembly",
     ),
     "RT_2": (
+        "Locate part",
         "Transfer init to approach grasp",
         "Transfer approach grasp to grasp",
         "Close gripper",
@@ -65,6 +67,7 @@ NOMINAL = {
         "Transfer to depart assembly",
     ),
     "RT_3": (
+        "Locate part",
         "Transfer init to approach grasp",
         "Transfer approach grasp to grasp",
         "Close gripper",
