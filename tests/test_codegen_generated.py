@@ -29,14 +29,6 @@ def _tree(folder: Path) -> dict[str, bytes]:
             if p.is_file() and "__pycache__" not in p.parts and not p.name.endswith(".orphaned")}
 
 
-def _planner_available() -> bool:
-    try:
-        from highlap_mde.planning import plan  # noqa: F401
-    except ImportError:
-        return False
-    return True
-
-
 def regenerate(name: str, work: Path) -> Path:
     """decompose the shipped example, then generate every default target and the class diagram."""
     example = ROOT / "examples" / name / f"{name}.assembly.xmi"
@@ -59,7 +51,6 @@ def _without(manifest: bytes, names: list[str]) -> bytes:
     return (json.dumps(doc, indent=1, sort_keys=True) + "\n").encode()
 
 
-@pytest.mark.skipif(not _planner_available(), reason="the planner (highlap_mde.planning.plan) is not built yet")
 @pytest.mark.parametrize("name", EXAMPLES)
 def test_committed_output_does_not_drift(name: str, tmp_path: Path) -> None:
     if shutil.which("dot") is None and in_ci():

@@ -569,8 +569,6 @@ def test_stage_outputs_round_trip_through_emf(emf: EmfTool, tmp_path: Path,
     for argv in steps:
         code = main(argv)
         captured = capsys.readouterr()
-        if code != 0 and "not built yet" in captured.out + captured.err:
-            pytest.skip(f"highlap {argv[0]} is not built yet")
         assert code == 0, f"highlap {' '.join(argv)} failed:\n{captured.out}\n{captured.err}"
     files = sorted(out.glob("*.xmi"))
     assert {f.name for f in files} == {"cranfield.andor.xmi", "cranfield.tasks.xmi", "skill_library.xmi"}

@@ -1,12 +1,12 @@
 """Done when: the shipped Cranfield example gives the nine robot tasks of section V-B."""
 
-import importlib
 
 import pytest
 from transform_models import build_graph
 
 from highlap_mde._resources import data_dir
 from highlap_mde.model.resource import ModelSet
+from highlap_mde.planning import plan
 from highlap_mde.transform import classify, decompose
 from highlap_mde.transform.report import program_document
 
@@ -92,12 +92,9 @@ def test_paper_plan_over_the_shipped_example(tmp_path):
 
 @pytest.fixture(scope="module")
 def planned():
-    planning = importlib.import_module("highlap_mde.planning")
-    if "plan" not in planning.__dict__:
-        pytest.skip("the planner's entry point highlap_mde.planning.plan is not built yet")
     models = ModelSet()
     assembly = models.load(CRANFIELD, expected="assembly.Assembly")
-    return classify(planning.plan(assembly))
+    return classify(plan(assembly))
 
 
 @pytest.mark.slow
