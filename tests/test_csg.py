@@ -1,4 +1,4 @@
-"""CSG solids to meshes and convex pieces (highlap_mde.geometry.csg)."""
+"""CSG solids to meshes, the mesh cache and located errors (highlap_mde.geometry.csg)."""
 
 from __future__ import annotations
 
@@ -9,62 +9,11 @@ from typing import Any
 import numpy as np
 import pytest
 import trimesh
-from manifold3d import Manifold, OpType
+from solids import A, boolean, box, component, cyl, plate_with_holes, polygon_area
 
 from highlap_mde.errors import ModelError
-from highlap_mde.geometry import csg
-from highlap_mde.model.metamodel import metamodel
+from highlap_mde.geometry import convex, csg
 from highlap_mde.model.resource import ModelSet
-
-A = metamodel().assembly
-
-
-def frame(x: float = 0.0, y: float = 0.0, z: float = 0.0, qw: float = 1.0, qx: float = 0.0,
-          qy: float = 0.0, qz: float = 0.0) -> Any:
-    return A.Frame(x=float(x), y=float(y), z=float(z), qw=float(qw), qx=float(qx), qy=float(qy), qz=float(qz))
-
-
-def box(sx: float, sy: float, sz: float, **at: float) -> Any:
-    b = A.Box(sx=sx, sy=sy, sz=sz)
-    if at:
-        b.frame = frame(**at)
-    return b
-
-
-def cyl(r: float, length: float, **at: float) -> Any:
-    c = A.Cylinder(radius=r, length=length)
-    if at:
-        c.frame = frame(**at)
-    return c
-
-
-def boolean(kind: str, *operands: Any, **at: float) -> Any:
-    s = getattr(A, kind)()
-    s.operands.extend(operands)
-    if at:
-        s.frame = frame(**at)
-    return s
-
-
-def component(solid: Any, name: str = "C", **at: float) -> Any:
-    c = A.Component(name=name)
-    c.solid = solid
-    c.base = frame(**at)
-    return c
-
-
-def polygon_area(r: float, n: int, circumscribed: bool) -> float:
-    rho = r / math.cos(math.pi / n) if circumscribed else r
-    return 0.5 * n * rho * rho * math.sin(2 * math.pi / n)
-
-
-def union_volume(pieces: list[trimesh.Trimesh]) -> float:
-    return float(Manifold.batch_boolean([csg.to_manifold(p) for p in pieces], OpType.Add).volume())
-
-
-def plate_with_holes(n_holes: int = 5, r: float = 0.005) -> Any:
-    holes = [cyl(r, 0.02, x=-0.08 + 0.04 * i, y=0.01 * (i % 2)) for i in range(n_holes)]
-    return boolean("Difference", box(0.2, 0.1, 0.01), *holes)
 
 
 @pytest.fixture(autouse=True)
@@ -172,85 +121,6 @@ def test_component_mesh_world_and_cache() -> None:
     assert csg.component_mesh(c, world=False).volume == pytest.approx(0.002)
 
 
-# --------------------------------------------------------------------------- convex pieces
-
-
-def _check_pieces(solid: Any, rel: float = 1e-6) -> list[trimesh.Trimesh]:
-    c = component(solid)
-    mesh = csg.component_mesh(c)
-    pieces = csg.convex_pieces(c)
-    assert pieces and all(p.is_convex and p.is_watertight for p in pieces)
-    assert union_volume(pieces) == pytest.approx(mesh.volume, rel=rel)
-    # no piece reaches outside the solid
-    outside = Manifold.batch_boolean([csg.to_manifold(p) for p in pieces], OpType.Add) - csg.to_manifold(mesh)
-    assert outside.volume() <= rel * mesh.volume
-    return pieces
-
-
-def test_union_splits_into_primitives() -> None:
-    spacer = boolean("Union", cyl(0.004, 0.01, z=-0.005), cyl(0.006, 0.03, z=0.015))
-    pieces = _check_pieces(spacer)
-    assert len(pieces) == 2
-
-
-def test_plate_with_holes_keeps_holes_open() -> None:
-    pieces = _check_pieces(plate_with_holes(), rel=1e-6)
-    centres = np.array([[-0.08 + 0.04 * i, 0.01 * (i % 2), z] for i in range(5) for z in (-0.004, 0.0, 0.004)])
-    for p in pieces:
-        assert not p.contains(centres).any()
-    # a point near the hole wall, inside the hole, is outside every piece too
-    r_in = 0.005 - 1e-4
-    near = np.array([[-0.08 + r_in * math.cos(a), r_in * math.sin(a), 0.0] for a in np.linspace(0, 6.2, 40)])
-    for p in pieces:
-        assert not p.contains(near).any()
-    # bisector cells: each hole splits only its own cell, about one piece per polygon side
-    assert len(pieces) <= 5 * csg.cylinder_segments(0.005) + 10
-
-
-def test_pieces_of_blind_hole_tilted_hole_and_intersection() -> None:
-    _check_pieces(boolean("Difference", box(0.05, 0.05, 0.02), cyl(0.005, 0.02, z=0.01)))
-    c = math.cos(math.pi / 8)
-    s = math.sin(math.pi / 8)
-    _check_pieces(boolean("Difference", box(0.05, 0.05, 0.02), cyl(0.004, 0.1, qw=c, qx=s)))
-    _check_pieces(boolean("Intersection", box(0.05, 0.05, 0.05), A.Sphere(radius=0.03)))
-    sphere_cut = A.Sphere(radius=0.008)
-    sphere_cut.frame = frame(z=0.01)
-    _check_pieces(boolean("Difference", box(0.05, 0.05, 0.02), sphere_cut))
-
-
-def test_pieces_of_nested_difference() -> None:
-    body = boolean("Union", box(0.05, 0.05, 0.01), box(0.01, 0.01, 0.03))
-    cutters = boolean("Union", cyl(0.003, 0.05, x=0.015), cyl(0.003, 0.05, x=-0.015))
-    pieces = _check_pieces(boolean("Difference", body, cutters))
-    for p in pieces:
-        assert not p.contains(np.array([[0.015, 0.0, 0.0], [-0.015, 0.0, 0.0]])).any()
-
-
-def test_world_pieces_follow_the_base_frame() -> None:
-    c = component(plate_with_holes(2), x=0.5)
-    local = csg.convex_pieces(c, world=False)
-    world = csg.convex_pieces(c)
-    assert len(local) == len(world)
-    assert np.allclose(world[0].vertices - local[0].vertices, [0.5, 0.0, 0.0])
-    assert csg.convex_pieces(c) is world
-
-
-def test_mesh_file_convex_and_not(tmp_path: Path) -> None:
-    trimesh.creation.box(extents=(0.01, 0.02, 0.03)).export(tmp_path / "box.stl")
-    mf = A.MeshFile(path="box.stl", scale=2.0)
-    m = csg.solid_mesh(mf, base_dir=tmp_path)
-    assert m.volume == pytest.approx(8 * 6e-6, rel=1e-6)  # STL stores float32
-    ring = trimesh.creation.annulus(r_min=0.01, r_max=0.02, height=0.01)
-    ring.export(tmp_path / "ring.stl")
-    c = component(A.MeshFile(path=str(tmp_path / "ring.stl")))
-    pieces = csg.convex_pieces(c)
-    assert len(pieces) > 1
-    # a ring is its hull minus one convex pocket: exact, and the hole stays open
-    vol = csg.component_mesh(c).volume
-    assert union_volume(pieces) == pytest.approx(vol, rel=1e-6)
-    assert not any(p.contains(np.array([[0.0, 0.0, 0.0]])).any() for p in pieces)
-
-
 # --------------------------------------------------------------------------- located errors
 
 
@@ -296,14 +166,6 @@ def test_improper_solid_frame_is_a_located_error(tmp_path: Path) -> None:
     assert "<frame" in path.read_text().splitlines()[info.value.line - 1]
 
 
-def test_mesh_cutter_keeps_holes_open(tmp_path: Path) -> None:
-    trimesh.creation.cylinder(radius=0.004, height=0.05, sections=32).export(tmp_path / "pin.stl")
-    plate = boolean("Difference", box(0.04, 0.04, 0.01), A.MeshFile(path=str(tmp_path / "pin.stl")))
-    pieces = _check_pieces(plate)
-    assert len(pieces) <= 40  # found to be a prism: one wedge per side
-    assert not any(p.contains(np.array([[0.0, 0.0, 0.0]])).any() for p in pieces)
-
-
 def test_mesh_file_path_is_relative_to_the_model(tmp_path: Path) -> None:
     trimesh.creation.box(extents=(0.01, 0.01, 0.01)).export(tmp_path / "cube.stl")
     comp, _ = _saved(tmp_path, A.MeshFile(path="cube.stl"))
@@ -332,7 +194,7 @@ def test_cache_does_not_keep_models_alive() -> None:
 
     c = component(box(0.01, 0.01, 0.01))
     csg.component_mesh(c)
-    csg.convex_pieces(c)
+    convex.convex_pieces(c)
     assert len(csg._CACHE) == 1
     del c
     gc.collect()

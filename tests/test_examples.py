@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from manifold3d import Manifold, OpType
 
-from highlap_mde.geometry import csg
+from highlap_mde.geometry import convex, csg
 from highlap_mde.geometry.validation import validate
 from highlap_mde.model import frames
 from highlap_mde.model.resource import ModelSet, serialize
@@ -208,7 +208,7 @@ def test_holes_are_open_in_meshes_and_convex_pieces(example: tuple[str, Any]) ->
     _, root = example
     for c in root.components:
         mesh = csg.component_mesh(c)
-        pieces = csg.convex_pieces(c)
+        pieces = convex.convex_pieces(c)
         union = Manifold.batch_boolean([csg.to_manifold(p) for p in pieces], OpType.Add)
         assert union.volume() == pytest.approx(mesh.volume, rel=0.01), c.name
         for f in c.features:

@@ -5,7 +5,7 @@ import pytest
 import trimesh
 
 from highlap_mde.geometry.collision import SHRINK, SweepChecker, shrink_convex
-from highlap_mde.geometry.csg import convex_pieces
+from highlap_mde.geometry.convex import convex_pieces
 from highlap_mde.model.metamodel import metamodel
 
 UP, DOWN, SIDE = (0, 0, 1), (0, 0, -1), (1, 0, 0)

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import doctest
 import math
 
 import numpy as np
 import pytest
 
+from highlap_mde.geometry import polygon
 from highlap_mde.geometry.polygon import (
     clip_convex,
     clip_half_plane,
@@ -122,3 +124,7 @@ def test_orthonormal_to_projects_the_hint_else_falls_back() -> None:
     assert np.allclose(orthonormal_to(d, np.array([1.0, 1.0, 5.0])), [1 / math.sqrt(2), 1 / math.sqrt(2), 0])
     assert np.allclose(orthonormal_to(d, np.array([0.0, 0.0, 2.0])), [1.0, 0.0, 0.0])
     assert np.allclose(orthonormal_to(np.array([1.0, 0.0, 0.0])), [0.0, 1.0, 0.0])
+
+
+def test_module_examples() -> None:
+    assert doctest.testmod(polygon).failed == 0

@@ -13,7 +13,7 @@ import pytest
 from highlap_mde.cli import main
 from highlap_mde.codegen.documents import render_dot, render_plan_text
 from highlap_mde.geometry.collision import SweepChecker
-from highlap_mde.geometry.csg import convex_pieces
+from highlap_mde.geometry.convex import convex_pieces
 from highlap_mde.model.metamodel import metamodel
 from highlap_mde.model.resource import ModelSet
 from highlap_mde.planning import (

@@ -1,14 +1,15 @@
 """Geometry of the assembly model: CSG solids as meshes and convex pieces (m).
 
-See :mod:`highlap_mde.geometry.csg` for the frames, the tessellation and the
-convex decomposition.
+See :mod:`highlap_mde.geometry.csg` for the frames and the tessellation,
+:mod:`highlap_mde.geometry.convex` for the convex decomposition and
+:mod:`highlap_mde.geometry.polygon` for the planar helpers they share.
 """
 
+from highlap_mde.geometry.convex import convex_pieces, solid_pieces
 from highlap_mde.geometry.csg import (
     CHORD_TOLERANCE,
     clear_cache,
     component_mesh,
-    convex_pieces,
     cylinder_segments,
     intersection_volume,
     solid_manifold,
@@ -26,6 +27,7 @@ __all__ = [
     "intersection_volume",
     "solid_manifold",
     "solid_mesh",
+    "solid_pieces",
     "to_manifold",
     "to_trimesh",
 ]

@@ -130,7 +130,7 @@ class SweepChecker:
     """Sweep tests between the components of one assembly.
 
     ``pieces[i]`` are the convex pieces of component ``i`` (world frame, m), e.g.
-    :func:`highlap_mde.geometry.csg.convex_pieces`."""
+    :func:`highlap_mde.geometry.convex.convex_pieces`."""
 
     def __init__(self, pieces: Sequence[Sequence[trimesh.Trimesh | np.ndarray]], shrink: float = SHRINK,
                  margin: float = MARGIN) -> None:

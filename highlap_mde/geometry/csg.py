@@ -1,4 +1,4 @@
-"""CSG solids of the assembly model as triangle meshes and as convex pieces.
+"""CSG solids of the assembly model as triangle meshes, built and cached per component.
 
 Units are metres. A solid's ``frame`` places it in its parent solid; the frame of
 the top solid places it in the component's base frame B_i, and B_i places the
@@ -11,10 +11,9 @@ documentation of ``Frame``, ``Box``, ``Cylinder``, ``Sphere``, ``MeshFile``).
   in the world by B_i; cached per component object (weakly: the entry goes with
   the model; :func:`clear_cache` after editing a solid; a moved base frame is
   noticed).
-* :func:`convex_pieces` -- the same solid as a list of convex meshes whose union
-  is the solid, for swept-volume collision tests and the physics simulation.
-  Holes stay open: a plate with through holes becomes convex prisms around the
-  holes, never a filled hull.
+* :func:`cached` / :func:`world_cached` -- what else derives from a component's
+  solid (its convex pieces, :mod:`highlap_mde.geometry.convex`), kept in the same
+  cache.
 
 Tessellation
 ------------
@@ -36,54 +35,24 @@ every operand after the first of a ``Difference``. Spheres are geodesic
 (manifold3d's refined octahedron, vertices on the sphere); a subtracted sphere
 is scaled by 1 / cos^2(pi / N), which circumscribes the sphere approximately.
 
-Convex pieces
--------------
-Exact up to floating point, by structure: a primitive is one piece; a
-``Union`` gives the pieces of its operands (they may overlap); an
-``Intersection`` the pairwise intersections of its operands' pieces; a
-``Difference`` subtracts every convex piece of every later operand from every
-overlapping piece of the first. A convex prism B (a cylinder, a box) is removed
-from a convex piece P by splitting P at B's end planes and cutting the middle
-slab into one convex wedge per polygon edge (between the two radial planes of
-the edge, outside the edge). Parallel prisms that cut one piece (the holes of a
-plate) are first separated by their bisector planes, so that each hole only
-splits its own cell (coaxial prisms, a bore and its counterbore, share one, and
-the wider is cut first); a plate with k holes of N sides gives about k * N
-pieces (the Cranfield side plates: 180 and 200). That is the least an exact
-decomposition can do: a convex piece can border at most one side of a convex
-hole (two would put the chord between them, inside the hole, into the piece).
-A piece that is itself a right prism along B's axis (a plate cell) is cut in 2D:
-its cross-section is clipped to each wedge and extruded again.
-A subtracted convex solid that is not a prism (a sphere, a convex mesh) is
-removed by its hull facets. A non-convex ``MeshFile`` part is its hull minus
-its pockets (hull minus part), each pocket decomposed the same way, which is
-exact; the one approximation is that a part deeper than :data:`MESH_MAX_DEPTH`
-levels of pockets, or one that already fills :data:`MESH_CONVEXITY` of its hull,
-is replaced by its hull (an overfill of at most 1 - MESH_CONVEXITY of that part).
+The convex decomposition of the same solids is :mod:`highlap_mde.geometry.convex`.
 """
 
 from __future__ import annotations
 
 import math
 import weakref
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 import trimesh
 from manifold3d import Manifold, Mesh64
 
 from highlap_mde.errors import ModelError
-from highlap_mde.geometry.polygon import (
-    clip_half_plane,
-    convex_hull,
-    hull_area,
-    perpendicular_basis,
-    signed_area,
-)
 from highlap_mde.model.frames import rigidity_error, to_matrix
 from highlap_mde.model.resource import location
 
@@ -91,14 +60,13 @@ __all__ = [
     "CHORD_TOLERANCE",
     "MIN_SEGMENTS",
     "MAX_SEGMENTS",
-    "MESH_CONVEXITY",
-    "MESH_MAX_DEPTH",
     "cylinder_segments",
     "solid_mesh",
     "solid_manifold",
     "component_mesh",
-    "convex_pieces",
     "clear_cache",
+    "cached",
+    "world_cached",
     "to_manifold",
     "to_trimesh",
     "intersection_volume",
@@ -110,15 +78,8 @@ CHORD_TOLERANCE = 2e-5
 #: fewest and most sides of a tessellated circle
 MIN_SEGMENTS = 24
 MAX_SEGMENTS = 256
-#: a non-convex mesh part is replaced by its hull once it fills this share of it
-MESH_CONVEXITY = 0.99
-#: deepest nesting of pockets (hull minus part) that a non-convex mesh is decomposed to
-MESH_MAX_DEPTH = 3
-
-# a piece thinner than this (m^3) is a sliver of a cut and dropped
+# a solid (or a convex piece of one) smaller than this (m^3) is empty: a sliver of a cut
 _EMPTY_VOLUME = 1e-15
-# relative volume tolerance of the convexity and prism tests
-_REL_TOL = 1e-6
 
 
 def cylinder_segments(radius: float) -> int:
@@ -353,19 +314,21 @@ def model_dir(obj: Any) -> Path | None:
 @dataclass
 class _Entry:
     local: trimesh.Trimesh
-    pieces: list[trimesh.Trimesh] | None = None
-    world_key: tuple[float, ...] | None = None
-    world: trimesh.Trimesh | None = None
-    world_pieces: list[trimesh.Trimesh] | None = None
-    pieces_key: tuple[float, ...] | None = None
+    # name -> a value derived from the solid alone (base frame)
+    derived: dict[str, Any] = field(default_factory=dict)
+    # name -> (the base frame it was placed by, the value in the world)
+    placed: dict[str, tuple[tuple[float, ...], Any]] = field(default_factory=dict)
 
 
 # keyed by the component object itself, weakly: an entry goes when its model does
 _CACHE: weakref.WeakKeyDictionary[Any, _Entry] = weakref.WeakKeyDictionary()
 
+_T = TypeVar("_T")
+
 
 def clear_cache(component: Any = None) -> None:
-    """Forget the cached meshes of ``component`` (of every component when None).
+    """Forget the cached meshes (and whatever else is :func:`cached` from them) of
+    ``component``, of every component when None.
 
     Call it after editing a component's solid; a changed base frame is noticed
     without it.
@@ -406,335 +369,40 @@ def _placed(mesh: trimesh.Trimesh, M: np.ndarray) -> trimesh.Trimesh:
     return trimesh.Trimesh(vertices=verts, faces=np.asarray(mesh.faces).copy(), process=False)
 
 
+def cached(component: Any, name: str, make: Callable[[], _T]) -> _T:
+    """``make()``, computed once per component and kept with its mesh under ``name``.
+
+    For values that follow from the component's solid alone (so in its base frame);
+    :func:`clear_cache` forgets them with the mesh. The component's solid is meshed
+    (and checked) first, so a bad solid is reported as by :func:`component_mesh`.
+    """
+    entry = _entry(component)
+    if name not in entry.derived:
+        entry.derived[name] = make()
+    return entry.derived[name]
+
+
+def world_cached(component: Any, name: str, place: Callable[[np.ndarray], _T]) -> _T:
+    """``place(B)`` for the component's base frame B_i (a 4x4 rigid matrix, base frame
+    to world), kept under ``name`` until B_i changes (or :func:`clear_cache`).
+
+    An improper base frame is a :class:`ModelError` located at the frame.
+    """
+    entry = _entry(component)
+    key = _base_key(component)
+    hit = entry.placed.get(name)
+    if hit is None or hit[0] != key:
+        hit = entry.placed[name] = (key, place(_base_matrix(component)))
+    return hit[1]
+
+
 def component_mesh(component: Any, world: bool = True) -> trimesh.Trimesh:
     """The component's solid as a mesh (m): placed in the world frame of the
     assembled product by its base frame when ``world``, else in the base frame.
 
     The mesh is cached per component and shared: do not modify it (``copy()`` it).
     """
-    entry = _entry(component)
+    local = _entry(component).local
     if not world:
-        return entry.local
-    key = _base_key(component)
-    if entry.world is None or entry.world_key != key:
-        entry.world, entry.world_key = _placed(entry.local, _base_matrix(component)), key
-    return entry.world
-
-
-def convex_pieces(component: Any, world: bool = True) -> list[trimesh.Trimesh]:
-    """The component's solid split into convex meshes whose union is the solid.
-
-    In the world frame of the assembled product when ``world``, else in the
-    component's base frame (m). Holes stay open (see the module notes for the
-    method and its tolerance). Cached with the component's mesh; do not modify.
-    """
-    entry = _entry(component)
-    if entry.pieces is None:
-        built = _pieces(component.solid, np.eye(4), True, model_dir(component))
-        entry.pieces = [to_trimesh(p.manifold) for p in built]
-    if not world:
-        return entry.pieces
-    key = _base_key(component)
-    if entry.world_pieces is None or entry.pieces_key != key:
-        B = _base_matrix(component)
-        entry.world_pieces, entry.pieces_key = [_placed(p, B) for p in entry.pieces], key
-    return entry.world_pieces
-
-
-# --------------------------------------------------------------------------- convex pieces
-
-
-def _pieces(solid: Any, parent: np.ndarray, positive: bool, base_dir: Path | None) -> list[_Built]:
-    kind = solid.eClass.name
-    if kind in ("Box", "Cylinder", "Sphere"):
-        return [_build(solid, parent, positive, base_dir)]
-    if kind == "MeshFile":
-        m = _build(solid, parent, positive, base_dir).manifold
-        return [_Built(p, _candidate_axes(p)) for p in _mesh_convex_parts(m)]
-    M = parent @ _frame_matrix(solid)
-    operands = list(solid.operands)
-    if len(operands) < 2:
-        raise _fail(solid, f"a {kind} needs at least two operands, it has {len(operands)}")
-    if kind == "Union":
-        return [p for op in operands for p in _pieces(op, M, positive, base_dir)]
-    if kind == "Intersection":
-        current = _pieces(operands[0], M, positive, base_dir)
-        for op in operands[1:]:
-            others = _pieces(op, M, positive, base_dir)
-            current = [_Built(a.manifold ^ b.manifold) for a in current for b in others]
-            current = [p for p in current if _volume(p.manifold) > _EMPTY_VOLUME]
-        return current
-    if kind == "Difference":
-        current = _pieces(operands[0], M, positive, base_dir)
-        cutters = [c for op in operands[1:] for c in _pieces(op, M, not positive, base_dir)]
-        result: list[_Built] = []
-        for piece in current:
-            result.extend(_Built(m) for m in _subtract_all(piece.manifold, cutters))
-        return result
-    raise _fail(solid, f"unknown solid kind {kind}")
-
-
-def _volume(m: Manifold) -> float:
-    return 0.0 if m.is_empty() else float(m.volume())
-
-
-def _overlaps(a: Manifold, b: Manifold) -> bool:
-    ba, bb = a.bounding_box(), b.bounding_box()
-    if any(ba[i] >= bb[i + 3] or bb[i] >= ba[i + 3] for i in range(3)):
-        return False
-    return _volume(a ^ b) > _EMPTY_VOLUME
-
-
-def _subtract_all(piece: Manifold, cutters: list[_Built]) -> list[Manifold]:
-    """Convex pieces of ``piece`` (convex) minus every cutter (each convex)."""
-    hits = [c for c in cutters if _overlaps(piece, c.manifold)]
-    if not hits:
-        return [piece]
-    cells = _cells(piece, hits)
-    # the widest cutter first: a counterbore then leaves its narrower bore only the
-    # material above it to split
-    hits.sort(key=_cross_section, reverse=True)
-    out: list[Manifold] = []
-    for cell in cells:
-        current = [cell]
-        for cutter in hits:
-            nxt: list[Manifold] = []
-            for q in current:
-                if _overlaps(q, cutter.manifold):
-                    nxt.extend(_convex_minus(q, cutter))
-                else:
-                    nxt.append(q)
-            current = nxt
-        out.extend(current)
-    return [m for m in out if _volume(m) > _EMPTY_VOLUME]
-
-
-def _cross_section(cutter: _Built) -> float:
-    """The cross-section area (m^2) of a prism cutter, else its volume to the power 2/3."""
-    prism = _prism(cutter)
-    if prism is None:
-        return _volume(cutter.manifold) ** (2.0 / 3.0)
-    d = prism[0]
-    u, v = perpendicular_basis(d)
-    verts = _vertices(cutter.manifold)
-    return hull_area(np.column_stack([verts @ u, verts @ v]))
-
-
-def _prism(cutter: _Built) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-    """(axis d, (s0, s1) extent along d, centre) when the cutter is a prism along one
-    of its candidate axes, preferring the axis of its first candidate."""
-    if cutter.prism_memo is False:
-        cutter.prism_memo = _find_prism(cutter)
-    return cutter.prism_memo
-
-
-def _find_prism(cutter: _Built) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-    verts = _vertices(cutter.manifold)
-    vol = _volume(cutter.manifold)
-    for axis in cutter.prism_axes:
-        d = axis / np.linalg.norm(axis)
-        u, v = perpendicular_basis(d)
-        s = verts @ d
-        pts = np.column_stack([verts @ u, verts @ v])
-        area = hull_area(pts)
-        if abs(area * (s.max() - s.min()) - vol) <= 1e-4 * vol:
-            centre = verts.mean(axis=0)
-            return d, np.array([s.min(), s.max()]), centre
-    return None
-
-
-def _cells(piece: Manifold, hits: list[_Built]) -> list[Manifold]:
-    """Split a convex piece by the bisector planes of parallel prism cutters, so each
-    cell holds the cutters of one axis (a bore and its counterbore share one); any
-    other combination leaves the piece whole."""
-    if len(hits) < 2:
-        return [piece]
-    prisms = [_prism(h) for h in hits]
-    if any(p is None for p in prisms):
-        return [piece]
-    d0 = prisms[0][0]  # type: ignore[index]
-    if any(abs(abs(float(np.dot(p[0], d0))) - 1.0) > 1e-9 for p in prisms):  # type: ignore[index]
-        return [piece]
-    centres: list[np.ndarray] = []
-    for p in prisms:
-        c = p[2] - np.dot(p[2], d0) * d0  # type: ignore[index]
-        if all(np.linalg.norm(c - o) > 1e-9 for o in centres):
-            centres.append(c)
-    if len(centres) < 2:
-        return [piece]
-    cells: list[Manifold] = []
-    for i, ci in enumerate(centres):
-        cell = piece
-        for j, cj in enumerate(centres):
-            if i == j:
-                continue
-            n = ci - cj
-            n /= float(np.linalg.norm(n))
-            cell = cell.trim_by_plane(n.tolist(), float(np.dot(n, (ci + cj) / 2.0)))
-            if cell.is_empty():
-                break
-        if _volume(cell) > _EMPTY_VOLUME:
-            cells.append(cell)
-    return cells
-
-
-def _convex_minus(piece: Manifold, cutter: _Built) -> list[Manifold]:
-    """Convex pieces of the convex ``piece`` minus the convex ``cutter``."""
-    prism = _prism(cutter)
-    if prism is None:
-        return _minus_by_facets(piece, cutter.manifold)
-    d, (s0, s1), centre = prism
-    out: list[Manifold] = []
-    mid = piece
-    below = piece.trim_by_plane((-d).tolist(), float(-s0))
-    if _volume(below) > _EMPTY_VOLUME:
-        out.append(below)
-        mid = mid.trim_by_plane(d.tolist(), float(s0))
-    above = mid.trim_by_plane(d.tolist(), float(s1))
-    if _volume(above) > _EMPTY_VOLUME:
-        out.append(above)
-        mid = mid.trim_by_plane((-d).tolist(), float(-s1))
-    if _volume(mid) <= _EMPTY_VOLUME:
-        return out
-    u, v = perpendicular_basis(d)
-    verts = _vertices(cutter.manifold)
-    poly = convex_hull(np.column_stack([verts @ u, verts @ v]))
-    section = _prism_section(mid, d, u, v)
-    if section is not None:
-        return out + _wedges_2d(section, poly, u, v, d)
-    c2 = poly.mean(axis=0)
-    c3 = c2[0] * u + c2[1] * v
-    a2 = poly - c2
-    b2 = np.roll(poly, -1, axis=0) - c2
-
-    def rot(w: np.ndarray) -> np.ndarray:  # d x w for in-plane w, in (u, v) coordinates
-        return np.column_stack([-w[:, 1], w[:, 0]])
-
-    def unit3(w: np.ndarray) -> np.ndarray:  # (u, v) coordinates to unit world vectors
-        w = w / np.linalg.norm(w, axis=1)[:, None]
-        return np.outer(w[:, 0], u) + np.outer(w[:, 1], v)
-
-    n1s = unit3(rot(a2))  # keep the side of a toward b (counter-clockwise about d)
-    n2s = unit3(-rot(b2))  # keep the side of b toward a
-    n3s = unit3(-rot(b2 - a2))  # outward normal of the edge a -> b
-    points = np.outer(poly[:, 0], u) + np.outer(poly[:, 1], v)
-    for k in range(len(poly)):
-        n1, n2, n3 = n1s[k], n2s[k], n3s[k]
-        w = mid.trim_by_plane(n3.tolist(), float(n3 @ points[k]))
-        w = w.trim_by_plane(n1.tolist(), float(n1 @ c3))
-        w = w.trim_by_plane(n2.tolist(), float(n2 @ c3))
-        if _volume(w) > _EMPTY_VOLUME:
-            out.append(w)
-    return out
-
-
-def _prism_section(m: Manifold, d: np.ndarray, u: np.ndarray,
-                   v: np.ndarray) -> tuple[np.ndarray, float, float] | None:
-    """(cross-section polygon in (u, v), lo, hi) when the convex ``m`` is a right prism
-    along d (every vertex on one of its two end planes), else None."""
-    verts = _vertices(m)
-    s = verts @ d
-    lo, hi = float(s.min()), float(s.max())
-    tol = 1e-9 * max(1.0, float(np.abs(verts).max()))
-    if hi - lo <= tol or not np.all((np.abs(s - lo) <= tol) | (np.abs(s - hi) <= tol)):
-        return None
-    poly = convex_hull(np.column_stack([verts @ u, verts @ v]))
-    vol = _volume(m)
-    if len(poly) < 3 or abs(signed_area(poly) * (hi - lo) - vol) > 1e-7 * vol:
-        return None
-    return poly, lo, hi
-
-
-def _wedges_2d(section: tuple[np.ndarray, float, float], hole: np.ndarray, u: np.ndarray, v: np.ndarray,
-               d: np.ndarray) -> list[Manifold]:
-    """A right prism minus a prism cutter through it, as one prism per cutter edge: the
-    cross-section clipped to the wedge of the edge (the 2D version of the general cut)."""
-    poly, lo, hi = section
-    c = hole.mean(axis=0)
-    a2 = hole - c
-    b2 = np.roll(hole, -1, axis=0) - c
-
-    def rot(w: np.ndarray) -> np.ndarray:  # d x w in (u, v) coordinates
-        return np.column_stack([-w[:, 1], w[:, 0]])
-
-    n1s, n2s, n3s = rot(a2), -rot(b2), -rot(b2 - a2)
-    out: list[Manifold] = []
-    for k in range(len(hole)):
-        w = clip_half_plane(poly, n3s[k], hole[k])
-        w = clip_half_plane(w, n1s[k], c)
-        w = clip_half_plane(w, n2s[k], c)
-        if signed_area(w) * (hi - lo) <= _EMPTY_VOLUME:
-            continue
-        m = _extrude(w, u, v, d, lo, hi)
-        if _volume(m) > _EMPTY_VOLUME:
-            out.append(m)
-    return out
-
-
-def _minus_by_facets(piece: Manifold, cutter: Manifold) -> list[Manifold]:
-    """piece minus a convex cutter as the disjoint pieces P ∩ out(f_k) ∩ in(f_1..f_k-1)."""
-    hull = to_trimesh(cutter).convex_hull
-    planes: list[tuple[np.ndarray, float]] = []
-    for n, origin in zip(hull.facets_normal, hull.facets_origin, strict=True):
-        planes.append((np.asarray(n, dtype=float), float(np.dot(n, origin))))
-    facet_faces = {f for fs in hull.facets for f in fs}
-    for i, n in enumerate(hull.face_normals):
-        if i not in facet_faces:
-            planes.append((np.asarray(n, dtype=float), float(np.dot(n, hull.vertices[hull.faces[i][0]]))))
-    out: list[Manifold] = []
-    rest = piece
-    for n, off in planes:
-        outside = rest.trim_by_plane(n.tolist(), off)
-        if _volume(outside) > _EMPTY_VOLUME:
-            out.append(outside)
-        rest = rest.trim_by_plane((-n).tolist(), -off)
-        if _volume(rest) <= _EMPTY_VOLUME:
-            break
-    return out
-
-
-def _candidate_axes(m: Manifold, count: int = 3) -> list[np.ndarray]:
-    """The normals of the largest face groups of a solid (prism axis candidates)."""
-    mesh = to_trimesh(m)
-    if len(mesh.faces) == 0:
-        return []
-    normals = np.asarray(mesh.face_normals)
-    areas = np.asarray(mesh.area_faces)
-    keys: dict[tuple[float, ...], float] = {}
-    dirs: dict[tuple[float, ...], np.ndarray] = {}
-    for n, a in zip(normals, areas, strict=True):
-        k = n if (n[np.argmax(np.abs(n))] > 0) else -n
-        key = tuple(np.round(k, 6))
-        keys[key] = keys.get(key, 0.0) + float(a)
-        dirs[key] = k
-    best = sorted(keys, key=lambda k: -keys[k])[:count]
-    return [dirs[k] / np.linalg.norm(dirs[k]) for k in best]
-
-
-def _mesh_convex_parts(m: Manifold, depth: int = 0) -> list[Manifold]:
-    """A mesh solid as convex parts.
-
-    A convex part is itself. A non-convex part P is its hull H minus the pockets
-    H - P, each pocket decomposed the same way (exact), down to MESH_MAX_DEPTH
-    levels of pockets; deeper than that, or when a part fills MESH_CONVEXITY of
-    its hull, the hull itself stands for the part (an overfill).
-    """
-    out: list[Manifold] = []
-    for part in m.decompose():
-        vol = _volume(part)
-        if vol <= _EMPTY_VOLUME:
-            continue
-        hull = part.hull()
-        hv = _volume(hull)
-        if hv - vol <= _REL_TOL * hv:
-            out.append(part)
-            continue
-        if depth >= MESH_MAX_DEPTH or vol >= MESH_CONVEXITY * hv:
-            out.append(hull)
-            continue
-        cutters: list[_Built] = []
-        for pocket in (hull - part).decompose():
-            for q in _mesh_convex_parts(pocket, depth + 1):
-                cutters.append(_Built(q, _candidate_axes(q)))
-        out.extend(_subtract_all(hull, cutters))
-    return out
+        return local
+    return world_cached(component, "mesh", lambda B: _placed(local, B))

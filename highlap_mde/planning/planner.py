@@ -27,7 +27,8 @@ import numpy as np
 from highlap_mde.errors import PlanningError
 from highlap_mde.geometry.collision import SweepChecker
 from highlap_mde.geometry.contacts import Contact, assembly_contacts, check_contacts
-from highlap_mde.geometry.csg import component_mesh, convex_pieces
+from highlap_mde.geometry.convex import convex_pieces
+from highlap_mde.geometry.csg import component_mesh
 from highlap_mde.model.resource import location
 from highlap_mde.planning import costs as cost_model
 from highlap_mde.planning.cutsets import Enumeration, enumerate_nodes
