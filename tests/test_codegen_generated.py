@@ -74,9 +74,58 @@ def test_committed_output_does_not_drift(name: str, tmp_path: Path) -> None:
 
 @pytest.mark.skipif(not GENERATED.is_dir(), reason="generated/ is not committed yet")
 def test_committed_output_is_ruff_clean() -> None:
-    run = subprocess.run([RUFF, "check", "--no-cache", "--no-force-exclude", str(GENERATED)],
+    # the project's settings (pyproject.toml), and the line length too: E501 is ignored for hand-written code
+    check = subprocess.run([RUFF, "check", "--no-cache", "--no-force-exclude", "--extend-select", "E501",
+                            str(GENERATED)], capture_output=True, text=True, cwd=ROOT)
+    assert check.returncode == 0, check.stdout + check.stderr
+    fmt = subprocess.run([RUFF, "format", "--check", "--no-cache", "--no-force-exclude", str(GENERATED)],
                          capture_output=True, text=True, cwd=ROOT)
-    assert run.returncode == 0, run.stdout + run.stderr
+    assert fmt.returncode == 0, fmt.stdout + fmt.stderr
+
+
+def _python_files() -> list[Path]:
+    return sorted(p for p in GENERATED.rglob("*.py") if "__pycache__" not in p.parts)
+
+
+@pytest.mark.skipif(not GENERATED.is_dir(), reason="generated/ is not committed yet")
+def test_committed_numbers_are_printed_at_their_precision() -> None:
+    import io
+    import tokenize
+
+    long = []
+    for module in _python_files():
+        for tok in tokenize.generate_tokens(io.StringIO(module.read_text(encoding="utf-8")).readline):
+            if tok.type == tokenize.NUMBER and "." in tok.string:
+                mantissa = tok.string.lower().split("e")[0].replace(".", "").lstrip("0")
+                if len(mantissa) > 12:
+                    long.append(f"{module.relative_to(ROOT)}:{tok.start[0]}: {tok.string}")
+    assert not long, long
+
+
+@pytest.mark.skipif(not GENERATED.is_dir(), reason="generated/ is not committed yet")
+def test_committed_poses_are_written_once() -> None:
+    import ast
+    from collections import Counter
+
+    for module in _python_files():
+        tree = ast.parse(module.read_text(encoding="utf-8"))
+        poses = Counter(ast.unparse(node) for node in ast.walk(tree)
+                        if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id == "Frame")
+        repeated = [pose for pose, n in poses.items() if n > 1]
+        assert not repeated, f"{module.relative_to(ROOT)} repeats {repeated}"
+
+
+@pytest.mark.skipif(not GENERATED.is_dir(), reason="generated/ is not committed yet")
+def test_committed_output_imports_no_private_module() -> None:
+    import ast
+
+    for module in _python_files():
+        for node in ast.walk(ast.parse(module.read_text(encoding="utf-8"))):
+            names = [node.module or ""] if isinstance(node, ast.ImportFrom) else \
+                [a.name for a in node.names] if isinstance(node, ast.Import) else []
+            for name in names:
+                assert not any(part.startswith("_") for part in name.split(".")), \
+                    f"{module.relative_to(ROOT)} imports the private {name}"
 
 
 @pytest.mark.skipif(not GENERATED.is_dir(), reason="generated/ is not committed yet")

@@ -42,7 +42,9 @@ def test_one_module_per_task_and_a_controller(demo: Path) -> None:
     # Table II reads in it: one call per primitive, conditions over sensor readings
     assert text.count("    Primitive(\n") == 11
     assert 'Ef("gripper") >= param("epsilon"),' in text
-    assert 'HybridMove("assembly", Frame(0.0, 0.0, 0.13, 0.0, 1.0, 0.0, 0.0), speed=0.01),  # assembly' in text
+    # the pose written once, in FRAMES, with keyword arguments; the Move names it
+    assert '    "assembly": Frame(z=0.13, qw=0.0, qx=1.0),\n' in text
+    assert 'HybridMove("assembly", FRAMES["assembly"], speed=0.01),' in text
     assert 'successors=("Inserting peg", "Transfer hole to depart hole"),' in text
     assert (pkg / "tests" / "test_demo_tasks.py").is_file()
 
@@ -55,6 +57,9 @@ def test_generated_code_compiles_lints_and_imports_only_the_runtime(demo: Path) 
                            "--config", "lint.isort.known-first-party = ['highlap_mde']", str(pkg)],
                           capture_output=True, text=True)
     assert lint.returncode == 0, lint.stdout + lint.stderr
+    fmt = subprocess.run([RUFF, "format", "--check", "--no-cache", "--config", str(ROOT / "pyproject.toml"), str(pkg)],
+                         capture_output=True, text=True)
+    assert fmt.returncode == 0, fmt.stdout + fmt.stderr
     for f in pkg.glob("*.py"):
         for node in ast.walk(ast.parse(f.read_text())):
             if isinstance(node, ast.ImportFrom) and node.level == 0:
@@ -203,3 +208,21 @@ def test_cli_default_output_is_highlap_out_never_generated(tmp_path: Path, monke
     assert committed.read_text() == "# committed output\n"
     assert (work / "highlap-out" / "demo" / "generated" / "demo" / "controller.py").is_file()
     assert "highlap-out/demo/generated" in capsys.readouterr().err
+
+
+def test_numbers_are_printed_at_the_precision_that_means_something() -> None:
+    from highlap_mde.codegen.pyexpr import pyfloat
+
+    assert pyfloat(-0.07199999999999998) == "-0.072"
+    assert pyfloat(0.0002999999999999999) == "0.0003"
+    assert pyfloat(0.7071067811865476) == "0.707106781"
+    assert pyfloat(-1e-12) == "0.0" and pyfloat(2) == "2.0"
+
+
+def test_output_that_is_no_python_is_a_codegen_error() -> None:
+    from highlap_mde.codegen.formatting import format_python
+    from highlap_mde.errors import CodegenError
+
+    assert format_python("x=( 1,2 )\n") == "x = (1, 2)\n"
+    with pytest.raises(CodegenError, match="the output of python_controller/task.py.j2 is not valid Python"):
+        format_python("def f(:\n", "python_controller/task.py.j2")

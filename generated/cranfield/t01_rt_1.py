@@ -4,7 +4,8 @@ RT = <PutDown, C = {active: Sideplate1; passive: Base}, LDS = halfspace, Tool = 
 SSR: Sideplate1.Face1 AGAINST Base.Face1
 SSR: Sideplate1.Face2 AGAINST Base.Face2
 SSR: Sideplate1.Face3 AGAINST Base.Face3
-Frames are TCP poses in the world frame of the workcell: Frame(x, y, z, qw, qx, qy, qz), metres.
+Frames are TCP poses in the world frame of the workcell: position x, y, z in metres, unit
+quaternion qw, qx, qy, qz; a component left out is 0 (qw: 1).
 """
 # Generated from cranfield.tasks.xmi by highlap-mde 0.1.0 (target python_controller).
 # Do not edit outside user-code regions; regenerate with `highlap generate`.
@@ -40,15 +41,16 @@ NAME = "RT_1"
 TYPE = "PutDown"
 
 FRAMES = {
-    "approach_grasp": Frame(-0.19999999999999998, -0.235, 0.05500000000000001, 0.0, 0.0, 1.0, 0.0),
-    "grasp": Frame(-0.19999999999999998, -0.235, 0.005000000000000001, 0.0, 0.0, 1.0, 0.0),
-    "depart_grasp": Frame(-0.19999999999999998, -0.235, 0.05500000000000001, 0.0, 0.0, 1.0, 0.0),
-    "init": Frame(-0.19999999999999998, -0.235, 0.10500000000000001, 0.0, 0.0, 1.0, 0.0),
-    "approach_place": Frame(0.0, 0.0, 0.07, 0.0, 0.0, 1.0, 0.0),
-    "place": Frame(0.0, 0.0, 0.02, 0.0, 0.0, 1.0, 0.0),
-    "place_guard": Frame(0.0, 0.0, 0.015, 0.0, 0.0, 1.0, 0.0),
-    "depart_assembly": Frame(0.0, 0.0, 0.07, 0.0, 0.0, 1.0, 0.0),
+    "approach_grasp": Frame(x=-0.2, y=-0.235, z=0.055, qw=0.0, qy=1.0),
+    "grasp": Frame(x=-0.2, y=-0.235, z=0.005, qw=0.0, qy=1.0),
+    "init": Frame(x=-0.2, y=-0.235, z=0.105, qw=0.0, qy=1.0),
+    "approach_place": Frame(z=0.07, qw=0.0, qy=1.0),
+    "place": Frame(z=0.02, qw=0.0, qy=1.0),
+    "place_guard": Frame(z=0.015, qw=0.0, qy=1.0),
 }
+# frames the task binds to the pose of an earlier frame
+FRAMES["depart_grasp"] = FRAMES["approach_grasp"]
+FRAMES["depart_assembly"] = FRAMES["approach_place"]
 
 PARAMETERS = {
     "epsilon": 2.0,  # N: contact force threshold: a measured force at least this large is a contact
@@ -59,8 +61,11 @@ PARAMETERS = {
     "approach_offset": 0.05,  # m: approach frames lie this far from their target along the depart direction
     "depart_offset": 0.05,  # m: depart frames lie this far from the assembled pose along the depart direction
     "tilt_angle": 0.1745,  # rad: tilt of the part in the tilted approach to a hole (10 degrees)
-    "search_step": 0.001,  # m: step of the square spiral search; a task with a positive clearance binds the clearance
-    "searcharea_xy": 0.005,  # m: half width of the search area; a task with a positive clearance binds search_clearances times the clearance
+    # m: step of the square spiral search; a task with a positive clearance binds the clearance
+    "search_step": 0.001,
+    # m: half width of the search area; a task with a positive clearance binds search_clearances times the
+    # clearance
+    "searcharea_xy": 0.005,
     "search_clearances": 10.0,  # the search area in clearances (a count) (see searcharea_xy)
     "hole_topz": 0.0,  # m: height of the hole entry in the hole frame (0 by definition; Table II names it)
     "speed": 0.1,  # m/s: Cartesian speed of the TCP
@@ -72,11 +77,10 @@ PARAMETERS = {
 
 PRIMITIVES = (
     # 1. Locate part
-    #    Added to Table II for parts that are not fed exactly: the external position sensor (a
-    #    camera) measures the part before the grasp, so approach_grasp, grasp and depart_grasp
-    #    follow it where it lies (the goal: the located part is at the grasp frame so moved); the
-    #    insertion search absorbs what the measurement misses. A part the camera does not see ends
-    #    the task (failure).
+    #    Added to Table II for parts that are not fed exactly: the external position sensor (a camera)
+    #    measures the part before the grasp, so approach_grasp, grasp and depart_grasp follow it where it lies
+    #    (the goal: the located part is at the grasp frame so moved); the insertion search absorbs what the
+    #    measurement misses. A part the camera does not see ends the task (failure).
     Primitive(
         "Locate part",
         LocateObject("Sideplate1"),
@@ -91,11 +95,11 @@ PRIMITIVES = (
         ),
     ),
     # 2. Transfer init to approach grasp
-    #    Table II row 1: free motion from the home pose init to above the part; the timer, emergency
-    #    and destroy sensors bound it explicitly.
+    #    Table II row 1: free motion from the home pose init to above the part; the timer, emergency and
+    #    destroy sensors bound it explicitly.
     Primitive(
         "Transfer init to approach grasp",
-        Move("approach_grasp", Frame(-0.19999999999999998, -0.235, 0.05500000000000001, 0.0, 0.0, 1.0, 0.0)),  # approach_grasp
+        Move("approach_grasp", FRAMES["approach_grasp"]),
         sensors=("Ip", "Ig", "St", "Sa", "Sf"),
         start=all_of(
             Ip("gripper") == frame("init"),
@@ -112,11 +116,11 @@ PRIMITIVES = (
         ),
     ),
     # 3. Transfer approach grasp to grasp
-    #    Table II row 2 (Move(Grasp_monitor)): down to the grasp pose, monitored by the light
-    #    barrier between the jaws.
+    #    Table II row 2 (Move(Grasp_monitor)): down to the grasp pose, monitored by the light barrier between
+    #    the jaws.
     Primitive(
         "Transfer approach grasp to grasp",
-        Move("grasp", Frame(-0.19999999999999998, -0.235, 0.005000000000000001, 0.0, 0.0, 1.0, 0.0)),  # grasp
+        Move("grasp", FRAMES["grasp"]),
         sensors=("Ip", "Ep", "Ig"),
         start=all_of(
             Ip("gripper") == frame("approach_grasp"),
@@ -125,25 +129,25 @@ PRIMITIVES = (
         goal=Ep("peg") == "interrupt",
     ),
     # 4. Close gripper
-    #    Table II row 3: close the jaws, compliant along and about the tool axis (tool frame) so the
-    #    part pulls the gripper into line.
+    #    Table II row 3: close the jaws, compliant along and about the tool axis (tool frame) so the part
+    #    pulls the gripper into line.
     Primitive(
         "Close gripper",
-        OperateTool(True),
+        OperateTool(on=True),
         sensors=("Ep", "Ig"),
         start=all_of(
             Ep("peg") == "interrupt",
             Ig("gripper") == "off",
         ),
         goal=Ig("gripper") == "on",
-        cf=ComplianceFrame("", None, ("tz", "rx", "ry")),
+        cf=ComplianceFrame(free=("tz", "rx", "ry")),
     ),
     # 5. Transfer grasp to depart grasp
-    #    Table II row 4: lift the part; the goal names approach_grasp as printed, so depart_grasp is
-    #    bound to the pose of approach_grasp. Losing the part is a failure.
+    #    Table II row 4: lift the part; the goal names approach_grasp as printed, so depart_grasp is bound to
+    #    the pose of approach_grasp. Losing the part is a failure.
     Primitive(
         "Transfer grasp to depart grasp",
-        Move("depart_grasp", Frame(-0.19999999999999998, -0.235, 0.05500000000000001, 0.0, 0.0, 1.0, 0.0)),  # depart_grasp
+        Move("depart_grasp", FRAMES["depart_grasp"]),
         sensors=("Ep", "Ig", "Ip"),
         start=all_of(
             Ep("peg") == "interrupt",
@@ -158,7 +162,7 @@ PRIMITIVES = (
     #    Above the place, approach_offset along the normal of the AGAINST faces (the halfspace).
     Primitive(
         "Transfer depart grasp to approach place",
-        Move("approach_place", Frame(0.0, 0.0, 0.07, 0.0, 0.0, 1.0, 0.0)),  # approach_place
+        Move("approach_place", FRAMES["approach_place"]),
         sensors=("Ip", "Ep", "Ig"),
         start=all_of(
             Ip("gripper") == frame("depart_grasp"),
@@ -171,11 +175,11 @@ PRIMITIVES = (
         ),
     ),
     # 7. Transfer approach place to place (guarded)
-    #    Guarded move against the depart direction until the contact force reaches epsilon; the
-    #    target lies guard_overtravel beyond the place, compliant in tilt so the faces settle flat.
+    #    Guarded move against the depart direction until the contact force reaches epsilon; the target lies
+    #    guard_overtravel beyond the place, compliant in tilt so the faces settle flat.
     Primitive(
         "Transfer approach place to place (guarded)",
-        Move("place_guard", Frame(0.0, 0.0, 0.015, 0.0, 0.0, 1.0, 0.0)),  # place_guard
+        Move("place_guard", FRAMES["place_guard"]),
         sensors=("Ip", "Ep", "Ig", "Ef", "St"),
         start=all_of(
             Ip("gripper") == frame("approach_place"),
@@ -187,13 +191,13 @@ PRIMITIVES = (
             Ef("TCP") >= param("epsilon"),
             St("move") == "TimeOut",
         ),
-        cf=ComplianceFrame("", None, ("tz", "rx", "ry")),
+        cf=ComplianceFrame(free=("tz", "rx", "ry")),
     ),
     # 8. Open gripper
     #    Release the part on its support.
     Primitive(
         "Open gripper",
-        OperateTool(False),
+        OperateTool(on=False),
         sensors=("Ep", "Ig", "Ef"),
         start=all_of(
             Ep("peg") == "interrupt",
@@ -206,7 +210,7 @@ PRIMITIVES = (
     #    Retreat along the depart direction.
     Primitive(
         "Transfer to depart assembly",
-        Move("depart_assembly", Frame(0.0, 0.0, 0.07, 0.0, 0.0, 1.0, 0.0)),  # depart_assembly
+        Move("depart_assembly", FRAMES["depart_assembly"]),
         sensors=("Ep", "Ig", "Ip"),
         start=all_of(
             Ep("peg") == "interrupt",

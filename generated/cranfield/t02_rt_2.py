@@ -3,7 +3,8 @@
 RT = <PegInHole, C = {active: Spacer1; passive: Base, Sideplate1}, LDS = halfline, Tool = jaw_gripper_1>
 SSR: Spacer1.Shaft1 FITS Sideplate1.Hole1
 SSR: Spacer1.Face1 AGAINST Sideplate1.Face14
-Frames are TCP poses in the world frame of the workcell: Frame(x, y, z, qw, qx, qy, qz), metres.
+Frames are TCP poses in the world frame of the workcell: position x, y, z in metres, unit
+quaternion qw, qx, qy, qz; a component left out is 0 (qw: 1).
 """
 # Generated from cranfield.tasks.xmi by highlap-mde 0.1.0 (target python_controller).
 # Do not edit outside user-code regions; regenerate with `highlap generate`.
@@ -41,17 +42,23 @@ NAME = "RT_2"
 TYPE = "PegInHole"
 
 FRAMES = {
-    "approach_grasp": Frame(-0.07199999999999998, -0.168, 0.06699999999999999, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
-    "grasp": Frame(-0.07199999999999998, -0.168, 0.016999999999999994, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
-    "depart_grasp": Frame(-0.07199999999999998, -0.168, 0.06699999999999999, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
-    "init": Frame(-0.07199999999999998, -0.168, 0.117, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
-    "approach_hole": Frame(-0.0670485322061206, 0.0, 0.09174182898794789, 0.06161682018879215, -0.7044170408712598, -0.7044170408712598, 0.06161682018879215),
-    "approach_hole_tilt": Frame(-0.0670485322061206, 0.0, 0.09174182898794789, 0.06161682018879215, -0.7044170408712598, -0.7044170408712598, 0.06161682018879215),
-    "depart_hole_tilt": Frame(-0.0670485322061206, 0.0, 0.09174182898794789, 0.06161682018879215, -0.7044170408712598, -0.7044170408712598, 0.06161682018879215),
-    "hole": Frame(-0.07, 0.0, 0.041999999999999996, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
-    "assembly": Frame(-0.07, 0.0, 0.033999999999999996, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
-    "depart_assembly": Frame(-0.07, 0.0, 0.08399999999999999, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0),
+    "approach_grasp": Frame(x=-0.072, y=-0.168, z=0.067, qw=0.0, qx=0.707106781, qy=0.707106781),
+    "grasp": Frame(x=-0.072, y=-0.168, z=0.017, qw=0.0, qx=0.707106781, qy=0.707106781),
+    "init": Frame(x=-0.072, y=-0.168, z=0.117, qw=0.0, qx=0.707106781, qy=0.707106781),
+    "approach_hole": Frame(
+        x=-0.067048532, z=0.091741829, qw=0.06161682, qx=-0.704417041, qy=-0.704417041, qz=0.06161682
+    ),
+    "hole": Frame(x=-0.07, z=0.042, qw=0.0, qx=0.707106781, qy=0.707106781),
+    "assembly": Frame(x=-0.07, z=0.034, qw=0.0, qx=0.707106781, qy=0.707106781),
+    "depart_assembly": Frame(x=-0.07, z=0.084, qw=0.0, qx=0.707106781, qy=0.707106781),
 }
+# frames the task binds to the pose of an earlier frame
+FRAMES["depart_grasp"] = FRAMES["approach_grasp"]
+FRAMES["approach_hole_tilt"] = FRAMES["approach_hole"]
+FRAMES["depart_hole_tilt"] = FRAMES["approach_hole"]
+
+#: the tip of the held part relative to the TCP (the centre of compliance Tip)
+TIP_FRAME = Frame(z=0.017)
 
 PARAMETERS = {
     "epsilon": 2.0,  # N: contact force threshold: a measured force at least this large is a contact
@@ -62,8 +69,8 @@ PARAMETERS = {
     "approach_offset": 0.05,  # m: approach frames lie this far from their target along the depart direction
     "depart_offset": 0.05,  # m: depart frames lie this far from the assembled pose along the depart direction
     "tilt_angle": 0.1745,  # rad: tilt of the part in the tilted approach to a hole (10 degrees)
-    "search_step": 0.0002999999999999999,  # m: spiral search step: the clearance
-    "searcharea_xy": 0.002999999999999999,  # m: search area: search_clearances times the clearance
+    "search_step": 0.0003,  # m: spiral search step: the clearance
+    "searcharea_xy": 0.003,  # m: search area: search_clearances times the clearance
     "search_clearances": 10.0,  # the search area in clearances (a count) (see searcharea_xy)
     "hole_topz": 0.0,  # m: height of the hole entry in the hole frame (0 by definition; Table II names it)
     "speed": 0.1,  # m/s: Cartesian speed of the TCP
@@ -71,17 +78,16 @@ PARAMETERS = {
     "screw_torque": 0.5,  # N m: tightening torque: the screwing goal
     "grasp_depth": 0.01,  # m: how far the jaws reach below the top of the part (at most half its height)
     "guard_overtravel": 0.005,  # m: guarded moves target a frame this far beyond the expected contact
-    "clearance": 0.0002999999999999999,  # m: hole radius minus shaft radius (the tightest fit of the task)
+    "clearance": 0.0003,  # m: hole radius minus shaft radius (the tightest fit of the task)
     "all_engaged_z": 0.0,  # m: tip height at which every peg of the task has entered its hole
 }
 
 PRIMITIVES = (
     # 1. Locate part
-    #    Added to Table II for parts that are not fed exactly: the external position sensor (a
-    #    camera) measures the part before the grasp, so approach_grasp, grasp and depart_grasp
-    #    follow it where it lies (the goal: the located part is at the grasp frame so moved); the
-    #    insertion search absorbs what the measurement misses. A part the camera does not see ends
-    #    the task (failure).
+    #    Added to Table II for parts that are not fed exactly: the external position sensor (a camera)
+    #    measures the part before the grasp, so approach_grasp, grasp and depart_grasp follow it where it lies
+    #    (the goal: the located part is at the grasp frame so moved); the insertion search absorbs what the
+    #    measurement misses. A part the camera does not see ends the task (failure).
     Primitive(
         "Locate part",
         LocateObject("Spacer1"),
@@ -96,11 +102,11 @@ PRIMITIVES = (
         ),
     ),
     # 2. Transfer init to approach grasp
-    #    Table II row 1: free motion from the home pose init to above the part; the timer, emergency
-    #    and destroy sensors bound it explicitly.
+    #    Table II row 1: free motion from the home pose init to above the part; the timer, emergency and
+    #    destroy sensors bound it explicitly.
     Primitive(
         "Transfer init to approach grasp",
-        Move("approach_grasp", Frame(-0.07199999999999998, -0.168, 0.06699999999999999, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0)),  # approach_grasp
+        Move("approach_grasp", FRAMES["approach_grasp"]),
         sensors=("Ip", "Ig", "St", "Sa", "Sf"),
         start=all_of(
             Ip("gripper") == frame("init"),
@@ -117,11 +123,11 @@ PRIMITIVES = (
         ),
     ),
     # 3. Transfer approach grasp to grasp
-    #    Table II row 2 (Move(Grasp_monitor)): down to the grasp pose, monitored by the light
-    #    barrier between the jaws.
+    #    Table II row 2 (Move(Grasp_monitor)): down to the grasp pose, monitored by the light barrier between
+    #    the jaws.
     Primitive(
         "Transfer approach grasp to grasp",
-        Move("grasp", Frame(-0.07199999999999998, -0.168, 0.016999999999999994, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0)),  # grasp
+        Move("grasp", FRAMES["grasp"]),
         sensors=("Ip", "Ep", "Ig"),
         start=all_of(
             Ip("gripper") == frame("approach_grasp"),
@@ -130,25 +136,25 @@ PRIMITIVES = (
         goal=Ep("peg") == "interrupt",
     ),
     # 4. Close gripper
-    #    Table II row 3: close the jaws, compliant along and about the tool axis (tool frame) so the
-    #    part pulls the gripper into line.
+    #    Table II row 3: close the jaws, compliant along and about the tool axis (tool frame) so the part
+    #    pulls the gripper into line.
     Primitive(
         "Close gripper",
-        OperateTool(True),
+        OperateTool(on=True),
         sensors=("Ep", "Ig"),
         start=all_of(
             Ep("peg") == "interrupt",
             Ig("gripper") == "off",
         ),
         goal=Ig("gripper") == "on",
-        cf=ComplianceFrame("", None, ("tz", "rx", "ry")),
+        cf=ComplianceFrame(free=("tz", "rx", "ry")),
     ),
     # 5. Transfer grasp to depart grasp
-    #    Table II row 4: lift the part; the goal names approach_grasp as printed, so depart_grasp is
-    #    bound to the pose of approach_grasp. Losing the part is a failure.
+    #    Table II row 4: lift the part; the goal names approach_grasp as printed, so depart_grasp is bound to
+    #    the pose of approach_grasp. Losing the part is a failure.
     Primitive(
         "Transfer grasp to depart grasp",
-        Move("depart_grasp", Frame(-0.07199999999999998, -0.168, 0.06699999999999999, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0)),  # depart_grasp
+        Move("depart_grasp", FRAMES["depart_grasp"]),
         sensors=("Ep", "Ig", "Ip"),
         start=all_of(
             Ep("peg") == "interrupt",
@@ -160,11 +166,11 @@ PRIMITIVES = (
         ),
     ),
     # 6. Transfer depart grasp to approach hole
-    #    Table II row 5 (Move(Approach_assembly)): to the tilted approach above the hole;
-    #    approach_hole is bound to the pose of approach_hole_tilt, which the next row starts from.
+    #    Table II row 5 (Move(Approach_assembly)): to the tilted approach above the hole; approach_hole is
+    #    bound to the pose of approach_hole_tilt, which the next row starts from.
     Primitive(
         "Transfer depart grasp to approach hole",
-        Move("approach_hole", Frame(-0.0670485322061206, 0.0, 0.09174182898794789, 0.06161682018879215, -0.7044170408712598, -0.7044170408712598, 0.06161682018879215)),  # approach_hole
+        Move("approach_hole", FRAMES["approach_hole"]),
         sensors=("Ip", "Ep", "Ig"),
         start=all_of(
             Ip("gripper") == frame("depart_grasp"),
@@ -177,13 +183,13 @@ PRIMITIVES = (
         ),
     ),
     # 7. Transfer approach hole to hole (approaching)
-    #    Table II row 6 (Move(hole_monitor)): the tilted part moves down toward the hole, monitored
-    #    by the force sensor; the target lies beyond the contact (assembly) so that the contact, not
-    #    the arrival, ends it. Table II prints the free axes as 'tz, ry, ry', read as tz, rx, ry (as
-    #    in Close gripper). Then: inserting when the tip is below the entry, else departing.
+    #    Table II row 6 (Move(hole_monitor)): the tilted part moves down toward the hole, monitored by the
+    #    force sensor; the target lies beyond the contact (assembly) so that the contact, not the arrival,
+    #    ends it. Table II prints the free axes as 'tz, ry, ry', read as tz, rx, ry (as in Close gripper).
+    #    Then: inserting when the tip is below the entry, else departing.
     Primitive(
         "Transfer approach hole to hole (approaching)",
-        Move("assembly", Frame(-0.07, 0.0, 0.033999999999999996, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0)),  # assembly
+        Move("assembly", FRAMES["assembly"]),
         sensors=("Ip", "Ep", "Ig", "Ef"),
         start=all_of(
             Ip("gripper") == frame("approach_hole_tilt"),
@@ -194,15 +200,15 @@ PRIMITIVES = (
             Ep("peg") == "no_peg",
             Ef("gripper") >= param("epsilon"),
         ),
-        cf=ComplianceFrame("", None, ("tz", "rx", "ry")),
+        cf=ComplianceFrame(free=("tz", "rx", "ry")),
         successors=("Inserting peg", "Transfer hole to depart hole (departing)"),
     ),
     # 8. Transfer hole to depart hole (departing)
-    #    Table II row 7: the tip met the surface beside the hole; rise back to the tilted approach
-    #    height (depart_tilt).
+    #    Table II row 7: the tip met the surface beside the hole; rise back to the tilted approach height
+    #    (depart_tilt).
     Primitive(
         "Transfer hole to depart hole (departing)",
-        Move("depart_hole_tilt", Frame(-0.0670485322061206, 0.0, 0.09174182898794789, 0.06161682018879215, -0.7044170408712598, -0.7044170408712598, 0.06161682018879215)),  # depart_hole_tilt
+        Move("depart_hole_tilt", FRAMES["depart_hole_tilt"]),
         sensors=("Ep", "Ig", "Ef", "Ip"),
         start=all_of(
             Ep("peg") == "interrupt",
@@ -216,11 +222,11 @@ PRIMITIVES = (
         ),
     ),
     # 9. Transfer depart hole to approach hole-next (next_holeposition)
-    #    Table II row 8: the next position of the square spiral search (computed by the runtime,
-    #    step search_step) within searcharea_xy; then approaching again.
+    #    Table II row 8: the next position of the square spiral search (computed by the runtime, step
+    #    search_step) within searcharea_xy; then approaching again.
     Primitive(
         "Transfer depart hole to approach hole-next (next_holeposition)",
-        Move("hole_next"),  # hole_next
+        Move("hole_next"),
         sensors=("Ep", "Ig", "Ip"),
         start=all_of(
             Ep("peg") == "interrupt",
@@ -235,12 +241,12 @@ PRIMITIVES = (
         successors=("Transfer approach hole to hole (approaching)",),
     ),
     # 10. Inserting peg
-    #    Table II row 9: the tip is in the hole; a hybrid motion to the assembled depth, position
-    #    controlled along the axis, compliant laterally and in tilt about the tip (the centre of
-    #    compliance), so the part straightens into the hole.
+    #    Table II row 9: the tip is in the hole; a hybrid motion to the assembled depth, position controlled
+    #    along the axis, compliant laterally and in tilt about the tip (the centre of compliance), so the part
+    #    straightens into the hole.
     Primitive(
         "Inserting peg",
-        HybridMove("assembly", Frame(-0.07, 0.0, 0.033999999999999996, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0)),  # assembly
+        HybridMove("assembly", FRAMES["assembly"]),
         sensors=("Ep", "Ig", "Ef", "Ip"),
         start=all_of(
             Ep("peg") == "interrupt",
@@ -253,14 +259,14 @@ PRIMITIVES = (
             Ip("peg_tip") == "in_hole",
         ),
         coc=TIP,
-        coc_frame=Frame(0.0, 0.0, 0.016999999999999994, 1.0, 0.0, 0.0, 0.0),
-        cf=ComplianceFrame("hole", Frame(-0.07, 0.0, 0.041999999999999996, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0), ("tx", "ty", "rx", "ry")),
+        coc_frame=TIP_FRAME,
+        cf=ComplianceFrame(name="hole", frame=FRAMES["hole"], free=("tx", "ty", "rx", "ry")),
     ),
     # 11. Open gripper
     #    Table II row 10: release the part at the assembled depth.
     Primitive(
         "Open gripper",
-        OperateTool(False),
+        OperateTool(on=False),
         sensors=("Ep", "Ig", "Ip"),
         start=all_of(
             Ep("peg") == "interrupt",
@@ -273,7 +279,7 @@ PRIMITIVES = (
     #    Table II row 11: retreat along the depart direction.
     Primitive(
         "Transfer to depart assembly",
-        Move("depart_assembly", Frame(-0.07, 0.0, 0.08399999999999999, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0)),  # depart_assembly
+        Move("depart_assembly", FRAMES["depart_assembly"]),
         sensors=("Ep", "Ig", "Ip"),
         start=all_of(
             Ep("peg") == "interrupt",

@@ -1,13 +1,15 @@
 """Robot task 9 of cranfield: RT_9, PegInHoleN (5 times).
 
-RT = <PegInHoleN, C = {active: Sideplate2; passive: Base, Sideplate1, Spacer1, Spacer2, Spacer3, Spacer4, Axis, SpacingPiece, Pendulum}, LDS = halfline, Tool = jaw_gripper_1>
+RT = <PegInHoleN, C = {active: Sideplate2; passive: Base, Sideplate1, Spacer1, Spacer2, Spacer3, Spacer4,
+    Axis, SpacingPiece, Pendulum}, LDS = halfline, Tool = jaw_gripper_1>
 SSR: Spacer1.Shaft2 FITS Sideplate2.Hole1
 SSR: Spacer2.Shaft2 FITS Sideplate2.Hole2
 SSR: Spacer3.Shaft2 FITS Sideplate2.Hole3
 SSR: Spacer4.Shaft2 FITS Sideplate2.Hole4
 SSR: Axis.Shaft2 FITS Sideplate2.Hole5
 SSR: Sideplate2.Face1 AGAINST SpacingPiece.Face2
-Frames are TCP poses in the world frame of the workcell: Frame(x, y, z, qw, qx, qy, qz), metres.
+Frames are TCP poses in the world frame of the workcell: position x, y, z in metres, unit
+quaternion qw, qx, qy, qz; a component left out is 0 (qw: 1).
 """
 # Generated from cranfield.tasks.xmi by highlap-mde 0.1.0 (target python_controller).
 # Do not edit outside user-code regions; regenerate with `highlap generate`.
@@ -45,17 +47,21 @@ NAME = "RT_9"
 TYPE = "PegInHoleN"
 
 FRAMES = {
-    "approach_grasp": Frame(-0.09, -0.40499999999999997, 0.05499999999999999, 0.0, 0.0, 1.0, 0.0),
-    "grasp": Frame(-0.09, -0.40499999999999997, 0.0049999999999999975, 0.0, 0.0, 1.0, 0.0),
-    "depart_grasp": Frame(-0.09, -0.40499999999999997, 0.05499999999999999, 0.0, 0.0, 1.0, 0.0),
-    "init": Frame(-0.09, -0.40499999999999997, 0.10500000000000001, 0.0, 0.0, 1.0, 0.0),
-    "approach_hole": Frame(0.0, 0.0007010269315778795, 0.09701429407100387, 0.0, 0.0, 0.9961961327668584, -0.08713934278129419),
-    "approach_hole_tilt": Frame(0.0, 0.0007010269315778795, 0.09701429407100387, 0.0, 0.0, 0.9961961327668584, -0.08713934278129419),
-    "depart_hole_tilt": Frame(0.0, 0.0007010269315778795, 0.09701429407100387, 0.0, 0.0, 0.9961961327668584, -0.08713934278129419),
-    "hole": Frame(0.0, 0.0, 0.048999999999999995, 0.0, 0.0, 1.0, 0.0),
-    "assembly": Frame(0.0, 0.0, 0.042, 0.0, 0.0, 1.0, 0.0),
-    "depart_assembly": Frame(0.0, 0.0, 0.092, 0.0, 0.0, 1.0, 0.0),
+    "approach_grasp": Frame(x=-0.09, y=-0.405, z=0.055, qw=0.0, qy=1.0),
+    "grasp": Frame(x=-0.09, y=-0.405, z=0.005, qw=0.0, qy=1.0),
+    "init": Frame(x=-0.09, y=-0.405, z=0.105, qw=0.0, qy=1.0),
+    "approach_hole": Frame(y=0.000701027, z=0.097014294, qw=0.0, qy=0.996196133, qz=-0.087139343),
+    "hole": Frame(z=0.049, qw=0.0, qy=1.0),
+    "assembly": Frame(z=0.042, qw=0.0, qy=1.0),
+    "depart_assembly": Frame(z=0.092, qw=0.0, qy=1.0),
 }
+# frames the task binds to the pose of an earlier frame
+FRAMES["depart_grasp"] = FRAMES["approach_grasp"]
+FRAMES["approach_hole_tilt"] = FRAMES["approach_hole"]
+FRAMES["depart_hole_tilt"] = FRAMES["approach_hole"]
+
+#: the tip of the held part relative to the TCP (the centre of compliance Tip)
+TIP_FRAME = Frame(y=-0.011, z=0.005)
 
 PARAMETERS = {
     "epsilon": 2.0,  # N: contact force threshold: a measured force at least this large is a contact
@@ -66,8 +72,8 @@ PARAMETERS = {
     "approach_offset": 0.05,  # m: approach frames lie this far from their target along the depart direction
     "depart_offset": 0.05,  # m: depart frames lie this far from the assembled pose along the depart direction
     "tilt_angle": 0.1745,  # rad: tilt of the part in the tilted approach to a hole (10 degrees)
-    "search_step": 0.0002999999999999999,  # m: spiral search step: the clearance
-    "searcharea_xy": 0.002999999999999999,  # m: search area: search_clearances times the clearance
+    "search_step": 0.0003,  # m: spiral search step: the clearance
+    "searcharea_xy": 0.003,  # m: search area: search_clearances times the clearance
     "search_clearances": 10.0,  # the search area in clearances (a count) (see searcharea_xy)
     "hole_topz": 0.0,  # m: height of the hole entry in the hole frame (0 by definition; Table II names it)
     "speed": 0.1,  # m/s: Cartesian speed of the TCP
@@ -75,17 +81,16 @@ PARAMETERS = {
     "screw_torque": 0.5,  # N m: tightening torque: the screwing goal
     "grasp_depth": 0.01,  # m: how far the jaws reach below the top of the part (at most half its height)
     "guard_overtravel": 0.005,  # m: guarded moves target a frame this far beyond the expected contact
-    "clearance": 0.0002999999999999999,  # m: hole radius minus shaft radius (the tightest fit of the task)
+    "clearance": 0.0003,  # m: hole radius minus shaft radius (the tightest fit of the task)
     "all_engaged_z": 0.0,  # m: tip height at which every peg of the task has entered its hole
 }
 
 PRIMITIVES = (
     # 1. Locate part
-    #    Added to Table II for parts that are not fed exactly: the external position sensor (a
-    #    camera) measures the part before the grasp, so approach_grasp, grasp and depart_grasp
-    #    follow it where it lies (the goal: the located part is at the grasp frame so moved); the
-    #    insertion search absorbs what the measurement misses. A part the camera does not see ends
-    #    the task (failure).
+    #    Added to Table II for parts that are not fed exactly: the external position sensor (a camera)
+    #    measures the part before the grasp, so approach_grasp, grasp and depart_grasp follow it where it lies
+    #    (the goal: the located part is at the grasp frame so moved); the insertion search absorbs what the
+    #    measurement misses. A part the camera does not see ends the task (failure).
     Primitive(
         "Locate part",
         LocateObject("Sideplate2"),
@@ -100,11 +105,11 @@ PRIMITIVES = (
         ),
     ),
     # 2. Transfer init to approach grasp
-    #    Table II row 1: free motion from the home pose init to above the part; the timer, emergency
-    #    and destroy sensors bound it explicitly.
+    #    Table II row 1: free motion from the home pose init to above the part; the timer, emergency and
+    #    destroy sensors bound it explicitly.
     Primitive(
         "Transfer init to approach grasp",
-        Move("approach_grasp", Frame(-0.09, -0.40499999999999997, 0.05499999999999999, 0.0, 0.0, 1.0, 0.0)),  # approach_grasp
+        Move("approach_grasp", FRAMES["approach_grasp"]),
         sensors=("Ip", "Ig", "St", "Sa", "Sf"),
         start=all_of(
             Ip("gripper") == frame("init"),
@@ -121,11 +126,11 @@ PRIMITIVES = (
         ),
     ),
     # 3. Transfer approach grasp to grasp
-    #    Table II row 2 (Move(Grasp_monitor)): down to the grasp pose, monitored by the light
-    #    barrier between the jaws.
+    #    Table II row 2 (Move(Grasp_monitor)): down to the grasp pose, monitored by the light barrier between
+    #    the jaws.
     Primitive(
         "Transfer approach grasp to grasp",
-        Move("grasp", Frame(-0.09, -0.40499999999999997, 0.0049999999999999975, 0.0, 0.0, 1.0, 0.0)),  # grasp
+        Move("grasp", FRAMES["grasp"]),
         sensors=("Ip", "Ep", "Ig"),
         start=all_of(
             Ip("gripper") == frame("approach_grasp"),
@@ -134,25 +139,25 @@ PRIMITIVES = (
         goal=Ep("peg") == "interrupt",
     ),
     # 4. Close gripper
-    #    Table II row 3: close the jaws, compliant along and about the tool axis (tool frame) so the
-    #    part pulls the gripper into line.
+    #    Table II row 3: close the jaws, compliant along and about the tool axis (tool frame) so the part
+    #    pulls the gripper into line.
     Primitive(
         "Close gripper",
-        OperateTool(True),
+        OperateTool(on=True),
         sensors=("Ep", "Ig"),
         start=all_of(
             Ep("peg") == "interrupt",
             Ig("gripper") == "off",
         ),
         goal=Ig("gripper") == "on",
-        cf=ComplianceFrame("", None, ("tz", "rx", "ry")),
+        cf=ComplianceFrame(free=("tz", "rx", "ry")),
     ),
     # 5. Transfer grasp to depart grasp
-    #    Table II row 4: lift the part; the goal names approach_grasp as printed, so depart_grasp is
-    #    bound to the pose of approach_grasp. Losing the part is a failure.
+    #    Table II row 4: lift the part; the goal names approach_grasp as printed, so depart_grasp is bound to
+    #    the pose of approach_grasp. Losing the part is a failure.
     Primitive(
         "Transfer grasp to depart grasp",
-        Move("depart_grasp", Frame(-0.09, -0.40499999999999997, 0.05499999999999999, 0.0, 0.0, 1.0, 0.0)),  # depart_grasp
+        Move("depart_grasp", FRAMES["depart_grasp"]),
         sensors=("Ep", "Ig", "Ip"),
         start=all_of(
             Ep("peg") == "interrupt",
@@ -164,11 +169,11 @@ PRIMITIVES = (
         ),
     ),
     # 6. Transfer depart grasp to approach hole
-    #    As Table II row 5: to the tilted approach above the holes (the hole frame is that of the
-    #    peg that engages first).
+    #    As Table II row 5: to the tilted approach above the holes (the hole frame is that of the peg that
+    #    engages first).
     Primitive(
         "Transfer depart grasp to approach hole",
-        Move("approach_hole", Frame(0.0, 0.0007010269315778795, 0.09701429407100387, 0.0, 0.0, 0.9961961327668584, -0.08713934278129419)),  # approach_hole
+        Move("approach_hole", FRAMES["approach_hole"]),
         sensors=("Ip", "Ep", "Ig"),
         start=all_of(
             Ip("gripper") == frame("depart_grasp"),
@@ -181,12 +186,12 @@ PRIMITIVES = (
         ),
     ),
     # 7. Transfer approach hole to hole (first contact)
-    #    The tilted part moves down until its leading edge touches (first contact); no spiral
-    #    search: with n pegs the contact force does not tell which peg missed, so a missed first
-    #    contact is a timeout failure.
+    #    The tilted part moves down until its leading edge touches (first contact); no spiral search: with n
+    #    pegs the contact force does not tell which peg missed, so a missed first contact is a timeout
+    #    failure.
     Primitive(
         "Transfer approach hole to hole (first contact)",
-        Move("assembly", Frame(0.0, 0.0, 0.042, 0.0, 0.0, 1.0, 0.0)),  # assembly
+        Move("assembly", FRAMES["assembly"]),
         sensors=("Ip", "Ep", "Ig", "Ef", "St"),
         start=all_of(
             Ip("gripper") == frame("approach_hole_tilt"),
@@ -198,15 +203,15 @@ PRIMITIVES = (
             Ef("gripper") >= param("epsilon"),
             St("move") == "TimeOut",
         ),
-        cf=ComplianceFrame("", None, ("tz", "rx", "ry")),
+        cf=ComplianceFrame(free=("tz", "rx", "ry")),
     ),
     # 8. Align pegs
-    #    Rotate back from the tilt to the untilted hole pose about the tip while pushing along the
-    #    axis (tz force controlled with insertion_force) and complying laterally, until every peg
-    #    has entered its hole (all n engage together).
+    #    Rotate back from the tilt to the untilted hole pose about the tip while pushing along the axis (tz
+    #    force controlled with insertion_force) and complying laterally, until every peg has entered its hole
+    #    (all n engage together).
     Primitive(
         "Align pegs",
-        HybridMove("hole", Frame(0.0, 0.0, 0.048999999999999995, 0.0, 0.0, 1.0, 0.0), wrench=(0.0, 0.0, 10.0, 0.0, 0.0, 0.0)),  # hole
+        HybridMove("hole", FRAMES["hole"], wrench=(0.0, 0.0, 10.0, 0.0, 0.0, 0.0)),
         sensors=("Ep", "Ig", "Ef", "Ip", "St"),
         start=all_of(
             Ep("peg") == "interrupt",
@@ -219,15 +224,15 @@ PRIMITIVES = (
             St("move") == "TimeOut",
         ),
         coc=TIP,
-        coc_frame=Frame(0.0, -0.011000000000000001, 0.0049999999999999975, 1.0, 0.0, 0.0, 0.0),
-        cf=ComplianceFrame("hole", Frame(0.0, 0.0, 0.048999999999999995, 0.0, 0.0, 1.0, 0.0), ("tx", "ty", "tz")),
+        coc_frame=TIP_FRAME,
+        cf=ComplianceFrame(name="hole", frame=FRAMES["hole"], free=("tx", "ty", "tz")),
     ),
     # 9. Inserting pegs
-    #    As Table II row 9, for all pegs at once: position controlled along the axis, compliant
-    #    laterally and in tilt about the tip.
+    #    As Table II row 9, for all pegs at once: position controlled along the axis, compliant laterally and
+    #    in tilt about the tip.
     Primitive(
         "Inserting pegs",
-        HybridMove("assembly", Frame(0.0, 0.0, 0.042, 0.0, 0.0, 1.0, 0.0)),  # assembly
+        HybridMove("assembly", FRAMES["assembly"]),
         sensors=("Ep", "Ig", "Ef", "Ip", "St"),
         start=all_of(
             Ep("peg") == "interrupt",
@@ -240,14 +245,14 @@ PRIMITIVES = (
             St("move") == "TimeOut",
         ),
         coc=TIP,
-        coc_frame=Frame(0.0, -0.011000000000000001, 0.0049999999999999975, 1.0, 0.0, 0.0, 0.0),
-        cf=ComplianceFrame("hole", Frame(0.0, 0.0, 0.048999999999999995, 0.0, 0.0, 1.0, 0.0), ("tx", "ty", "rx", "ry")),
+        coc_frame=TIP_FRAME,
+        cf=ComplianceFrame(name="hole", frame=FRAMES["hole"], free=("tx", "ty", "rx", "ry")),
     ),
     # 10. Open gripper
     #    As Table II row 10.
     Primitive(
         "Open gripper",
-        OperateTool(False),
+        OperateTool(on=False),
         sensors=("Ep", "Ig", "Ip"),
         start=all_of(
             Ep("peg") == "interrupt",
@@ -260,7 +265,7 @@ PRIMITIVES = (
     #    As Table II row 11.
     Primitive(
         "Transfer to depart assembly",
-        Move("depart_assembly", Frame(0.0, 0.0, 0.092, 0.0, 0.0, 1.0, 0.0)),  # depart_assembly
+        Move("depart_assembly", FRAMES["depart_assembly"]),
         sensors=("Ep", "Ig", "Ip"),
         start=all_of(
             Ep("peg") == "interrupt",
@@ -283,7 +288,17 @@ TASK = TaskSpec(
     parameters=PARAMETERS,
     depart_direction=(0.0, 0.0, 1.0),
     active=("Sideplate2",),
-    passive=("Base", "Sideplate1", "Spacer1", "Spacer2", "Spacer3", "Spacer4", "Axis", "SpacingPiece", "Pendulum"),
+    passive=(
+        "Base",
+        "Sideplate1",
+        "Spacer1",
+        "Spacer2",
+        "Spacer3",
+        "Spacer4",
+        "Axis",
+        "SpacingPiece",
+        "Pendulum",
+    ),
     tool="jaw_gripper_1",
     tool_kinds=TOOL_KINDS,
 )

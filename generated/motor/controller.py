@@ -22,16 +22,10 @@ from . import (
 
 NAME = "motor"
 
-#: the declared sensors: name -> kind (Definition IV.1)
-SENSORS = {
-    "Ip": "Ip",
-    "Ig": "Ig",
-    "Ef": "Ef",
-    "Ep": "Ep",
-    "St": "St",
-    "Sa": "Sa",
-    "Sf": "Sf",
-}
+#: the declared sensors (Definition IV.1), by name
+SENSORS = ("Ip", "Ig", "Ef", "Ep", "St", "Sa", "Sf")
+#: the kind of each declared sensor not named after its kind (name -> kind)
+RENAMED_SENSORS: dict[str, str] = {}
 
 #: the robot tasks in plan order
 TASKS: tuple[TaskSpec, ...] = (

@@ -19,6 +19,7 @@ from typing import Any
 from highlap_mde.codegen.context import TaskContext, package_name, program_context
 from highlap_mde.codegen.documents import render_dot, render_plan_text, render_report
 from highlap_mde.codegen.engine import Generator, Task, single
+from highlap_mde.codegen.formatting import PythonTask
 from highlap_mde.codegen.graphviz import render_svg
 from highlap_mde.errors import CodegenError
 from highlap_mde.model.metamodel import metamodel
@@ -50,7 +51,7 @@ class _ProgramGenerator(Generator):
         return ctx
 
 
-class _TaskModule(Task):
+class _TaskModule(PythonTask):
     """One module per robot task."""
 
     template_name = "task.py.j2"
@@ -68,10 +69,11 @@ class _TaskModule(Task):
 class PythonController(_ProgramGenerator):
     target = "python_controller"
     description = "Python controllers: one module per robot task and controller.py"
-    tasks = (single("__init__.py.j2", "__init__.py"), _TaskModule, single("controller.py.j2", "controller.py"))
+    tasks = (single("__init__.py.j2", "__init__.py", PythonTask), _TaskModule,
+             single("controller.py.j2", "controller.py", PythonTask))
 
 
-class _TestModule(Task):
+class _TestModule(PythonTask):
     template_name = "test_tasks.py.j2"
 
     def filename_for_element(self, element: Any, **context: Any) -> str:
@@ -82,7 +84,7 @@ class _TestModule(Task):
 class ValidationTests(_ProgramGenerator):
     target = "validation_tests"
     description = "model-validation tests run by pytest"
-    tasks = (single("__init__.py.j2", "tests/__init__.py"), _TestModule)
+    tasks = (single("__init__.py.j2", "tests/__init__.py", PythonTask), _TestModule)
 
 
 def _metamodel_context() -> dict[str, Any]:

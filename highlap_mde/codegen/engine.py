@@ -88,7 +88,11 @@ class Task:
     def render(self, element: Any, **context: Any) -> str:
         """The artefact's text: the template rendered with :meth:`create_template_context`."""
         ctx = self.create_template_context(element, **context)
-        return environment(self.generator.target).get_template(self.template_name).render(**ctx)
+        return self.format(environment(self.generator.target).get_template(self.template_name).render(**ctx))
+
+    def format(self, text: str) -> str:
+        """The post-step on the rendered text (pymultigen's formatter hook): as it is here."""
+        return text
 
     def artefacts(self, root: Any, **context: Any) -> Iterator[Artefact]:
         """One artefact per element, in the order of :meth:`elements`."""
@@ -97,9 +101,10 @@ class Task:
                            self.generator.target)
 
 
-def single(template_name: str, path: str) -> type[Task]:
-    """The task that renders ``template_name`` once, for the root, into ``path``."""
-    return type(f"Single({path})", (Task,), {"template_name": template_name, "path": path,
+def single(template_name: str, path: str, base: type[Task] = Task) -> type[Task]:
+    """The task that renders ``template_name`` once, for the root, into ``path``
+    (a subclass of ``base``, e.g. a task with a formatter post-step)."""
+    return type(f"Single({path})", (base,), {"template_name": template_name, "path": path,
                                              "__doc__": f"``{path}`` from ``{template_name}``."})
 
 

@@ -1,8 +1,10 @@
 """Model elements as Python source text: frames, values, conditions.
 
 These functions are the jinja filters of the Python targets (registered in
-:mod:`highlap_mde.codegen.templates`). Output is deterministic: floats use
-Python's shortest round-trip ``repr``.
+:mod:`highlap_mde.codegen.templates`). Output is deterministic: a float is
+rounded to :data:`DECIMALS` decimals (1e-9 m, 1e-9 rad: far below any tolerance
+of the runtime) and printed as Python's shortest round-trip ``repr`` of that, so
+``-0.07199999999999998`` is written ``-0.072``.
 """
 
 from __future__ import annotations
@@ -13,12 +15,20 @@ from typing import Any
 from highlap_mde.errors import CodegenError
 from highlap_mde.runtime.vocabulary import COMPUTED_FRAMES, PYTHON_OPERATORS, STATE_LITERALS, TOOL_KINDS
 
-__all__ = ["pyfloat", "pyframe", "pystr", "pycondition", "slug", "frame_values", "Names", "comment"]
+__all__ = ["DECIMALS", "pyfloat", "pyframe", "pystr", "pycondition", "slug", "frame_values", "Names", "comment"]
+
+
+#: the decimals a generated float keeps (metres and radians: 1e-9)
+DECIMALS = 9
+
+#: the fields of a runtime ``Frame`` and their defaults, in the constructor's order
+_FRAME_FIELDS = (("x", 0.0), ("y", 0.0), ("z", 0.0), ("qw", 1.0), ("qx", 0.0), ("qy", 0.0), ("qz", 0.0))
 
 
 def pyfloat(value: Any) -> str:
-    """A float literal (``-0.0`` printed as ``0.0``)."""
-    v = float(value)
+    """A float literal at the precision that means something: ``value`` rounded to
+    :data:`DECIMALS` decimals, shortest repr (``-0.0`` printed as ``0.0``)."""
+    v = round(float(value), DECIMALS)
     if v == 0.0:
         v = 0.0
     return repr(v)
@@ -26,14 +36,17 @@ def pyfloat(value: Any) -> str:
 
 def frame_values(f: Any) -> tuple[float, ...]:
     """(x, y, z, qw, qx, qy, qz) of a model ``assembly.Frame``."""
-    return tuple(float(getattr(f, a)) for a in ("x", "y", "z", "qw", "qx", "qy", "qz"))
+    return tuple(float(getattr(f, a)) for a, _ in _FRAME_FIELDS)
 
 
 def pyframe(f: Any) -> str:
-    """``Frame(x, y, z, qw, qx, qy, qz)`` of a model frame (identity when None)."""
+    """``Frame(x=..., qw=...)`` of a model frame with keyword arguments, the
+    components at their default (0, or 1 for ``qw``) left out; identity when None."""
     if f is None:
         return "IDENTITY"
-    return "Frame(" + ", ".join(pyfloat(v) for v in frame_values(f)) + ")"
+    args = [f"{name}={pyfloat(v)}" for (name, default), v in zip(_FRAME_FIELDS, frame_values(f), strict=True)
+            if pyfloat(v) != pyfloat(default)]
+    return f"Frame({', '.join(args)})"
 
 
 def pystr(value: Any) -> str:

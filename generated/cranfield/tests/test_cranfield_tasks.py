@@ -11,7 +11,7 @@ import math
 
 import pytest
 
-from highlap_mde._resources import data_dir
+from highlap_mde import data_dir
 from highlap_mde.runtime import (
     COMPLIANCE_AXES,
     COMPUTED_FRAMES,
@@ -166,7 +166,14 @@ NOMINAL = {
 }
 
 #: the tasks with a search (a Move to hole_next)
-SEARCHING = ("RT_2", "RT_3", "RT_4", "RT_5", "RT_6", "RT_8", )
+SEARCHING = (
+    "RT_2",
+    "RT_3",
+    "RT_4",
+    "RT_5",
+    "RT_6",
+    "RT_8",
+)
 
 WORKCELL = json.loads((data_dir("sim") / "workcell.json").read_text(encoding="utf-8"))
 
@@ -181,9 +188,11 @@ def test_conditions_reference_declared_sensors(name):
         for c in _conditions(p):
             for term in c.comparisons():
                 sensor = term.sensor.sensor_name
-                assert sensor in controller.SENSORS, f"{p.label}: {term.text()} names the undeclared sensor {sensor}"
-                assert controller.SENSORS[sensor] == term.sensor.kind, f"{p.label}: {term.text()}: kind mismatch"
-                assert sensor in p.sensors, f"{p.label}: {term.text()} uses {sensor}, not among the primitive's sensors"
+                where = f"{p.label}: {term.text()}"
+                assert sensor in controller.SENSORS, f"{where} names the undeclared sensor {sensor}"
+                kind = controller.RENAMED_SENSORS.get(sensor, sensor)
+                assert kind == term.sensor.kind, f"{where}: {sensor} is a sensor of kind {kind}"
+                assert sensor in p.sensors, f"{where} uses {sensor}, not among the primitive's sensors"
 
 
 @pytest.mark.parametrize("name", list(TASKS))
@@ -207,10 +216,13 @@ def test_move_targets_are_reachable_in_the_workcell(name):
         if isinstance(p.action, Move) and p.action.frame is not None:
             x, y, z = p.action.frame.position
             reach = math.dist((x, y, z), base)
-            assert robot["min_reach"] <= reach <= robot["reach"], f"{p.label}: {p.action.target} at {reach:.3f} m from the robot base"
+            where = f"{p.label}: {p.action.target}"
+            assert robot["min_reach"] <= reach <= robot["reach"], (
+                f"{where} at {reach:.3f} m from the robot base"
+            )
             for axis, value in zip("xyz", (x, y, z), strict=True):
                 low, high = box[axis]
-                assert low <= value <= high, f"{p.label}: {p.action.target} leaves the workspace along {axis}"
+                assert low <= value <= high, f"{where} leaves the workspace along {axis}"
 
 
 @pytest.mark.parametrize("name", list(TASKS))
@@ -222,7 +234,8 @@ def test_compliance_is_consistent_with_the_action(name):
             assert free, f"{p.label}: a HybridMove needs force-controlled axes in its compliance frame"
             assert len(free) < 6, f"{p.label}: a HybridMove needs a position-controlled axis"
         if p.coc == TIP:
-            assert p.coc_frame.position != (0.0, 0.0, 0.0), f"{p.label}: the centre of compliance at the tip needs the tip frame"
+            at_tcp = p.coc_frame.position == (0.0, 0.0, 0.0)
+            assert not at_tcp, f"{p.label}: the centre of compliance at the tip needs the tip frame"
 
 
 @pytest.mark.parametrize("name", list(TASKS))
