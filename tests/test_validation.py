@@ -446,3 +446,24 @@ def test_models_saved_by_eclipse_emf_validate_clean(emf: Any, tmp_path: Path) ->
     assert len(saved) == len(VALID)
     for path in saved:
         assert validate(path) == [], path
+
+
+def test_surface_distances_are_exact_near_small_surfaces() -> None:
+    """The feature check's point-to-surface distance is the least over every triangle,
+    also where trimesh's closest_point would pick a farther face (its tie rule compares
+    squared distances with a 1e-8 tolerance, 0.1 mm at the surface)."""
+    import numpy as np
+    import trimesh
+    from trimesh.triangles import closest_point
+
+    from highlap_mde.geometry import validation
+
+    mesh = trimesh.creation.cylinder(radius=0.004, height=0.01, sections=36)
+    rng = np.random.default_rng(1)
+    points = np.vstack([rng.uniform(-0.006, 0.006, (200, 3)),
+                        mesh.vertices[:40] + rng.normal(0.0, 2e-5, (40, 3))])  # just off the surface
+    tris = np.asarray(mesh.triangles)
+    brute = np.array([np.min(np.linalg.norm(closest_point(tris, np.repeat(p[None], len(tris), 0)) - p, axis=1))
+                      for p in points])
+    got = validation._surface_distances(mesh, points)
+    assert np.array_equal(got, brute)

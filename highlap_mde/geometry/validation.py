@@ -26,6 +26,7 @@ import os
 from typing import Any
 
 import numpy as np
+import trimesh
 from trimesh.triangles import closest_point
 
 from highlap_mde.errors import Diagnostic, HighlapError
@@ -70,13 +71,25 @@ def _diag(obj: Any, message: str) -> Diagnostic:
 
 
 def _surface_distances(mesh: Any, points: np.ndarray) -> np.ndarray:
-    """Distance (m) of each point from the mesh surface (exact, all triangles)."""
-    tris = np.asarray(mesh.triangles, dtype=float)
-    out = np.empty(len(points))
-    for i, pt in enumerate(points):
-        near = closest_point(tris, np.repeat(pt[None, :], len(tris), axis=0))
-        out[i] = float(np.min(np.linalg.norm(near - pt, axis=1)))
-    return out
+    """Distance (m) of each point (n, 3) from the surface of the mesh, in the mesh's frame.
+
+    Exact: the triangles that can hold the nearest surface point come from trimesh's
+    r-tree (those whose bounding box is within the distance of the nearest vertex),
+    and the least exact point-triangle distance among them is taken. Not
+    ``trimesh.proximity.closest_point``'s distance: where two candidates are within
+    ``trimesh.tol.merge`` (1e-8) in *squared* distance it prefers the one whose normal
+    faces the point, which near a millimetre-sized surface can be the farther by tens
+    of micrometres (up to 0.1 mm at the surface)."""
+    points = np.asarray(points, dtype=float).reshape(-1, 3)
+    every = np.arange(len(mesh.faces))
+    # a point always has the faces around its nearest vertex; all faces should that fail
+    candidates = [c if len(c) else every for c in trimesh.proximity.nearby_faces(mesh, points)]
+    counts = np.array([len(c) for c in candidates])
+    faces = np.concatenate(candidates).astype(np.int64)
+    query = np.repeat(points, counts, axis=0)
+    near = closest_point(np.asarray(mesh.triangles, dtype=float)[faces], query)
+    dist = np.linalg.norm(near - query, axis=1)
+    return np.minimum.reduceat(dist, np.concatenate([[0], np.cumsum(counts)[:-1]]))
 
 
 def _face_support(mesh: Any, M: np.ndarray) -> float:
