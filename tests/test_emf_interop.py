@@ -27,6 +27,7 @@ from pyecore.ecore import EClass, EEnum, EObject
 from pyecore.resources import URI
 
 from highlap_mde.model.metamodel import metamodel
+from highlap_mde.model.pyecore_adapter import set_xmi_id
 from highlap_mde.model.resource import XSI_NS, ModelSet
 
 pytestmark = pytest.mark.emf
@@ -500,7 +501,7 @@ def test_the_comparator_finds_differences(sink: tuple[Path, ModelSet, dict[str, 
     elif mutation == "reference":
         b.relations[0].p = b.relations[0].q
     else:
-        component._internal_id = "renamed"
+        set_xmi_id(component, "renamed")
     diff = model_difference(a, b)
     assert diff is not None
     expected = {"attribute": f"{element_path(component.features[0].frame)}: attribute 'qx'",

@@ -39,9 +39,11 @@ from pyecore.resources.xmi import XMIResource
 
 from highlap_mde.errors import Diagnostic, ModelError, ValidationError
 from highlap_mde.model.metamodel import Metamodel, ecore_file, metamodel
+from highlap_mde.model.pyecore_adapter import proxy_href, real, set_xmi_id, xmi_id
 
 __all__ = [
     "ModelSet",
+    "ModelResource",
     "load",
     "save",
     "serialize",
@@ -66,7 +68,7 @@ class ModelSet:
     def __init__(self, mm: Metamodel | None = None) -> None:
         self.mm = mm or metamodel()
         self.rset = self.mm.register(ResourceSet())
-        self.rset.resource_factory["xmi"] = _xmi_resource
+        self.rset.resource_factory["xmi"] = ModelResource
 
     def load(self, path: str | os.PathLike[str], expected: str | None = None) -> Any:
         """Load the model in ``path`` and return its root element.
@@ -94,7 +96,9 @@ class ModelSet:
         except Exception as exc:  # pyecore raises bare exceptions: locate and wrap them
             raise ModelError(f"cannot load the model: {exc}", shown) from exc
         root = resource.contents[0]
-        _attach_lines(resource, tree.getroot(), shown)
+        if isinstance(resource, ModelResource):
+            resource.shown_file = shown
+            resource.element_lines = _element_lines(root, tree.getroot())
         unresolved = list(_unresolved(root))
         if unresolved:
             diags = [Diagnostic(shown, *location(obj)[1:], "error",
@@ -142,11 +146,21 @@ class _ModelURI(URI):
             stream.close()
 
 
-def _xmi_resource(uri: URI, **kwargs: Any) -> XMIResource:
-    """The resource factory of a :class:`ModelSet` for ``.xmi`` files (see :class:`_ModelURI`)."""
-    if type(uri) is URI:
-        uri = _ModelURI(uri.plain)
-    return XMIResource(uri, **kwargs)
+class ModelResource(XMIResource):
+    """The XMI resource of a :class:`ModelSet` (its factory for ``.xmi`` files).
+
+    Reads through :class:`_ModelURI` and remembers, for located diagnostics, the file
+    name as the user gave it (``shown_file``) and the line where the XMI element of
+    each element starts (``element_lines``, by ``id()`` of the element): set when
+    :meth:`ModelSet.load` reads the file; for a document reached only through an href,
+    the lines are read on the first :func:`location` of one of its elements."""
+
+    def __init__(self, uri: URI | None = None, **kwargs: Any) -> None:
+        if uri is not None and type(uri) is URI:  # not a subclass: those read as they choose
+            uri = _ModelURI(uri.plain)
+        super().__init__(uri, **kwargs)
+        self.shown_file: str | None = None
+        self.element_lines: dict[int, int] | None = None
 
 
 def load(path: str | os.PathLike[str], expected: str | None = None) -> Any:
@@ -220,8 +234,9 @@ def _containments(obj: EObject) -> Iterator[tuple[Any, list[Any]]]:
             yield feat, (list(value) if feat.many else [value])
 
 
-def _attach_lines(resource: Any, element: Any, shown: str) -> None:
-    """Pair each element with its XMI element (same order) and remember its line."""
+def _element_lines(root: EObject, element: Any) -> dict[int, int]:
+    """Pair each element with its XMI element (same order): ``id()`` of the element to
+    the line where its XMI element starts."""
     lines: dict[int, int] = {}
 
     def walk(obj: EObject, el: Any) -> None:
@@ -231,9 +246,8 @@ def _attach_lines(resource: Any, element: Any, shown: str) -> None:
             for child, child_el in zip(children, els, strict=False):
                 walk(child, child_el)
 
-    walk(resource.contents[0], element)
-    resource.highlap_lines = lines
-    resource.highlap_file = shown
+    walk(root, element)
+    return lines
 
 
 def model_path(obj: EObject) -> str:
@@ -252,22 +266,22 @@ def model_path(obj: EObject) -> str:
 
 def location(obj: EObject) -> tuple[str, int, str]:
     """(file, line, model path) of a loaded element; line 0 when unknown."""
-    if isinstance(obj, EProxy):
-        obj.force_resolve()
-        obj = obj._wrapped
+    obj = real(obj)
     resource = getattr(obj, "eResource", None)
-    file = getattr(resource, "highlap_file", None) or (resource.uri.plain if resource else "<memory>")
+    ours = resource if isinstance(resource, ModelResource) else None
+    file = (ours.shown_file if ours else None) or (resource.uri.plain if resource else "<memory>")
     line = 0
-    lines = getattr(resource, "highlap_lines", None)
+    lines = ours.element_lines if ours else None
     if lines is None and resource is not None and resource.contents:
-        # a model reached only through an href: read its lines now, once
+        # a model reached only through an href (or a resource not of a ModelSet): read
+        # its lines now, once for a ModelResource
         try:
-            tree = etree.parse(resource.uri.plain)
-            _attach_lines(resource, tree.getroot(), resource.uri.plain)
+            lines = _element_lines(resource.contents[0], etree.parse(resource.uri.plain).getroot())
             file = resource.uri.plain
-            lines = resource.highlap_lines
         except (OSError, etree.XMLSyntaxError):
-            resource.highlap_lines = lines = {}
+            lines = {}
+        if ours:
+            ours.element_lines = lines
     if lines:
         line = lines.get(id(obj), 0)
     return file, line, model_path(obj)
@@ -286,7 +300,7 @@ def _unresolved(root: EObject) -> Iterator[tuple[EObject, str, str]]:
                     try:
                         target.force_resolve()
                     except Exception:
-                        yield obj, feat.name, target._proxy_path
+                        yield obj, feat.name, proxy_href(target)
 
 
 def _all(root: EObject) -> Iterator[EObject]:
@@ -357,9 +371,9 @@ def _assign_ids(root: EObject) -> None:
     """Give an ``xmi:id`` to every element that a reference can target and has none."""
     objects = list(_all(root))
     referenceable = _referenceable()
-    used = {o._internal_id for o in objects if o._internal_id}
+    used = {xmi_id(o) for o in objects} - {None}
     for obj in objects:
-        if obj._internal_id:
+        if xmi_id(obj):
             continue
         container = obj.eContainer()
         key = _key_of(obj)
@@ -378,15 +392,14 @@ def _assign_ids(root: EObject) -> None:
         while candidate in used:
             candidate, i = f"{base}_{i}", i + 1
         used.add(candidate)
-        obj._internal_id = candidate
-        if obj.eResource is not None:
-            obj.eResource.uuid_dict[candidate] = obj
+        set_xmi_id(obj, candidate)
 
 
 def _nearest_id(obj: EObject | None) -> str:
     while obj is not None and isinstance(obj, EObject):
-        if obj._internal_id and obj.eContainer() is not None:
-            return str(obj._internal_id)
+        own = xmi_id(obj)
+        if own and obj.eContainer() is not None:
+            return own
         if obj.eContainer() is None:
             return ""
         obj = obj.eContainer()
@@ -411,11 +424,11 @@ def _ref_string(obj: EObject, target: EObject, here: Path) -> tuple[str, bool]:
     """(reference text, is cross-document) for a reference from ``obj`` to ``target``."""
     if isinstance(target, EProxy):
         if not target.resolved:
-            return target._proxy_path, True
-        target = target._wrapped
+            return proxy_href(target), True
+        target = real(target)
     own = obj.eResource
     other = target.eResource
-    frag = target._internal_id or target.eURIFragment()
+    frag = xmi_id(target) or target.eURIFragment()
     if other is None and target.eRoot() is not obj.eRoot():
         raise ModelError(f"cannot save: a reference points to {model_path(target)} in a model "
                          f"(root {target.eRoot().eClass.name}) that has no file yet; save that model first")
@@ -443,8 +456,9 @@ def serialize(root: EObject, target: Path) -> bytes:
         el = etree.Element(tag)
         if declared is not None and not same_class(obj.eClass, declared):
             el.set(f"{{{XSI_NS}}}type", qn(obj))
-        if obj._internal_id:
-            el.set(f"{{{XMI_NS}}}id", str(obj._internal_id))
+        own_id = xmi_id(obj)
+        if own_id:
+            el.set(f"{{{XMI_NS}}}id", own_id)
         children: list[Any] = []
         for feat in obj.eClass.eAllStructuralFeatures():
             if feat.derived or feat.transient:
@@ -464,7 +478,7 @@ def serialize(root: EObject, target: Path) -> bytes:
                     else:
                         el.set(feat.name, " ".join(items))
                     continue
-                if value is None or feat not in obj._isset:
+                if value is None or not obj.eIsSet(feat):
                     continue
                 if value == feat.get_default_value() and not isinstance(feat.eType, EEnum):
                     continue
@@ -485,9 +499,9 @@ def serialize(root: EObject, target: Path) -> bytes:
                     # order of the list survives (an IDREFS attribute is read after them).
                     for t, text, cross in refs:
                         sub = etree.Element(feat.name)
-                        real = t._wrapped if isinstance(t, EProxy) and t.resolved else t
-                        if not isinstance(real, EProxy) and not same_class(real.eClass, feat.eType):
-                            sub.set(f"{{{XSI_NS}}}type", qn(real))
+                        element = real(t) if isinstance(t, EProxy) and t.resolved else t
+                        if not isinstance(element, EProxy) and not same_class(element.eClass, feat.eType):
+                            sub.set(f"{{{XSI_NS}}}type", qn(element))
                         sub.set("href", text if cross else f"#{text}")
                         children.append(sub)
                 elif refs:

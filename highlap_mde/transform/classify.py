@@ -23,11 +23,11 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from pyecore.ecore import EProxy
 
 from highlap_mde.errors import Diagnostic, TransformError
 from highlap_mde.model import frames
 from highlap_mde.model.metamodel import metamodel
+from highlap_mde.model.pyecore_adapter import real
 from highlap_mde.model.resource import location
 from highlap_mde.transform.geometry import world_points
 
@@ -129,13 +129,6 @@ def plan_of(graph_or_plan: Any, rank: int = 0) -> tuple[Any, Any]:
                              f"{rank + 1}; plan the assembly first (highlap plan)", file, line, path)
     return graph_or_plan, graph_or_plan.plans[rank]
 
-
-def real(obj: Any) -> Any:
-    """The element itself behind a cross-document proxy (identity tests need it)."""
-    if isinstance(obj, EProxy):
-        obj.force_resolve()
-        return obj._wrapped
-    return obj
 
 
 def _component_of(feature: Any) -> Any:

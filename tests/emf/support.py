@@ -18,6 +18,8 @@ from typing import Any
 import pytest
 from pyecore.ecore import EObject, EProxy
 
+from highlap_mde.model.pyecore_adapter import real, xmi_id
+
 __all__ = ["REPO", "EMF_SOURCE", "EMF_JARS", "in_ci", "skip_or_fail", "system_tool", "EmfResult", "EmfTool",
            "element_path", "model_difference"]
 
@@ -105,10 +107,7 @@ class EmfTool:
 
 def _real(obj: Any) -> Any:
     """The object behind a (resolved) proxy."""
-    if isinstance(obj, EProxy):
-        obj.force_resolve()
-        return obj._wrapped
-    return obj
+    return real(obj)
 
 
 def _step(obj: EObject) -> str:
@@ -186,8 +185,8 @@ def model_difference(a: EObject, b: EObject, roots: tuple[Path, Path] | None = N
         if (cx.name, cx.ePackage.nsURI) != (cy.name, cy.ePackage.nsURI):
             yield f"{path}: class {cx.ePackage.name}.{cx.name} != {cy.ePackage.name}.{cy.name}"
             return
-        if ids and (x._internal_id or None) != (y._internal_id or None):
-            yield f"{path}: xmi:id {x._internal_id!r} != {y._internal_id!r}"
+        if ids and xmi_id(x) != xmi_id(y):
+            yield f"{path}: xmi:id {xmi_id(x)!r} != {xmi_id(y)!r}"
             return
         for feat in cx.eAllStructuralFeatures():
             if feat.derived or feat.transient:
