@@ -141,11 +141,14 @@ class LocateObject(Action):
     def command(self, robot: Robot, geometry: TaskGeometry, primitive: Primitive) -> Refusal | None:
         """Measure the part; before the grasp (jaws open) the grasp frames then follow it
         (:meth:`TaskGeometry.locate`). A part the camera does not see is a failure."""
-        pose = robot.locate_object(self.object)
-        if pose is None:
+        found = robot.locate_object(self.object)
+        if found is None:
             return Status.FAILURE, f"object {self.object} not found"
-        if not robot.read().gripper_closed:
-            geometry.locate(pose)
+        readings = robot.read()
+        if not readings.gripper_closed:
+            # the holding TCP pose the sensor reports (S_Ep(object)); a backend that reports
+            # none returns that pose itself
+            geometry.locate(readings.part_pose or found)
         return None
 
 

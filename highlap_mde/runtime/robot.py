@@ -84,10 +84,10 @@ class Robot(Protocol):
         ...
 
     def locate_object(self, name: str) -> Frame | None:
-        """The component ``name`` as the external position sensor measures it, given
-        as the TCP pose (world) that holds it with the task's grasp (the same as
-        ``Readings.part_pose``); None when it is not seen. Before a grasp the runtime
-        moves the grasp frames by the difference to the task's ``grasp`` frame."""
+        """Measure the component ``name`` with the external position sensor: its world
+        frame as measured, None when it is not seen. After it ``Readings.part_pose`` is
+        the TCP pose (world) that holds the measured part with the task's grasp; before
+        a grasp the runtime moves the grasp frames by its difference to ``grasp``."""
         ...
 
     def step(self) -> None:
