@@ -18,10 +18,10 @@ def test_run_says_when_it_writes_no_svg(tmp_path: Path, monkeypatch: pytest.Monk
     import highlap_mde.codegen.graphviz as graphviz
 
     monkeypatch.setattr(graphviz.shutil, "which", lambda *a, **k: None)  # a machine without Graphviz
-    assert main(["run", str(MOTOR), "-o", str(tmp_path)]) == 0
+    assert main(["run", str(MOTOR), "-o", str(tmp_path), "--no-simulate"]) == 0
     out = capsys.readouterr().out
     assert "plan: Graphviz 'dot' is not installed: no SVG" in out
     assert not list(tmp_path.glob("*.svg")) and (tmp_path / "motor.andor.dot").is_file()
-    assert main(["run", str(MOTOR), "-o", str(tmp_path), "--json"]) == 0
+    assert main(["run", str(MOTOR), "-o", str(tmp_path), "--json", "--no-simulate"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc["ok"] and "no SVG" in doc["stages"][0]["result"]["note"]

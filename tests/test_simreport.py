@@ -136,7 +136,7 @@ def test_a_backend_exception_ends_the_run_reported_not_raised(tmp_path: Path) ->
 class _BoxScene:
     """A pybullet scene of one box on a plane, rendered offscreen; the box is the only part."""
 
-    def __init__(self, offset_mm: float = 0.0) -> None:
+    def __init__(self, name: str, offset_mm: float = 0.0) -> None:
         import pybullet as p
         import pybullet_data
 
@@ -149,12 +149,14 @@ class _BoxScene:
                                      physicsClientId=self.client)
         self.box = p.createMultiBody(0.2, shape, visual, basePosition=[0, 0, 0.05], physicsClientId=self.client)
         self.offset = offset_mm / 1000.0
+        self.name = name
         self.renders: list[tuple[int, int]] = []
 
     def parts(self) -> list[PartState]:
         pos, q = self.p.getBasePositionAndOrientation(self.box, physicsClientId=self.client)
         pose = Frame(pos[0], pos[1], pos[2], q[3], q[0], q[1], q[2])
-        return [PartState("Box", pose, Frame(self.offset, 0.0, 0.05), Frame(self.offset, 0.2, 0.05))]
+        return [PartState(self.name, pose, Frame(self.offset, 0.0, 0.05), Frame(self.offset, 0.2, 0.05)),
+                PartState("Elsewhere", Frame(1.0, 1.0, 0.0), Frame(), Frame(1.0, 1.0, 0.0))]
 
     def render(self, width: int, height: int) -> Any:
         import numpy as np
@@ -174,7 +176,7 @@ class _BoxScene:
 def test_keyframes_video_and_part_errors(tmp_path: Path) -> None:
     import imageio.v3 as iio
 
-    scene = _BoxScene()
+    scene = _BoxScene("Spacer2")  # the part of RT_3: the box stands for it
     try:
         settings = SimulationSettings(backend="kinematic", task=3, video=tmp_path / "run.gif", video_hz=2.0,
                                       keyframe_size=(160, 120), video_size=(80, 60))
@@ -183,8 +185,9 @@ def test_keyframes_video_and_part_errors(tmp_path: Path) -> None:
         scene.close()
     doc = result.document
     assert doc["ok"] is True, doc["failure"]
-    assert doc["parts"] == [{"name": "Box", "position_error_mm": 0.0, "angle_error_deg": 0.0, "dropped": False,
-                             "in_place": True}]
+    # only the parts the run places are judged (not one a later task would place)
+    assert doc["parts"] == [{"name": "Spacer2", "position_error_mm": 0.0, "angle_error_deg": 0.0,
+                             "dropped": False, "in_place": True}]
     keyframe = tmp_path / "sim" / doc["tasks"][0]["keyframe"]
     image = iio.imread(keyframe)
     assert image.shape == (120, 160, 3) and image.std() > 5.0, "the keyframe shows the scene, not a blank"
@@ -198,7 +201,7 @@ def test_keyframes_video_and_part_errors(tmp_path: Path) -> None:
 
 
 def test_a_part_off_its_pose_fails_the_run(tmp_path: Path) -> None:
-    scene = _BoxScene(offset_mm=3.0)
+    scene = _BoxScene("Sideplate1", offset_mm=3.0)
     try:
         result = simulate(load_program(CRANFIELD), KinematicRobot(), scene, tmp_path,
                           SimulationSettings(backend="kinematic", task=1, keyframes=False, plots=False))
@@ -207,7 +210,7 @@ def test_a_part_off_its_pose_fails_the_run(tmp_path: Path) -> None:
     doc = result.document
     assert doc["ok"] is False and doc["parts"][0]["in_place"] is False
     assert doc["parts"][0]["position_error_mm"] == pytest.approx(3.0, abs=0.01)
-    assert doc["failure"]["status"] == "not_in_place" and "Box" in doc["failure"]["message"]
+    assert doc["failure"]["status"] == "not_in_place" and "Sideplate1" in doc["failure"]["message"]
 
 
 def test_part_state_dropped() -> None:
@@ -215,6 +218,7 @@ def test_part_state_dropped() -> None:
     assert not PartState("A", supply, assembled, supply).dropped  # never picked: still supplied
     assert PartState("A", Frame(0.1, 0.1, 0.0), assembled, supply).dropped
     assert not PartState("A", Frame(0.0002, 0, 0.05), assembled, supply).dropped
+    assert not PartState("A", Frame(0.1, 0.1, 0.0), assembled, supply, held=True).dropped
     turned = Frame(0, 0, 0.05, 0.99984769515, 0.0174524064, 0.0, 0.0)  # 2 degrees about x
     assert PartState("A", turned, assembled, supply).angle_error_deg == pytest.approx(2.0, abs=1e-6)
     assert not PartState("A", turned, assembled, supply).in_place
@@ -252,3 +256,22 @@ def test_a_broken_user_region_is_located(tmp_path: Path, capsys: pytest.CaptureF
     assert main(["simulate", str(broken), "--backend", "kinematic", "-o", str(tmp_path / "sim")]) == 1
     assert f"{task}:{at + 1}:" in capsys.readouterr().err
     assert not (tmp_path / "sim").exists()
+
+
+def test_the_assembly_of_a_generated_program_is_found(tmp_path: Path) -> None:
+    from highlap_mde.codegen import generate
+    from highlap_mde.commands.simulate import _assembly_path
+
+    assert _assembly_path(CRANFIELD, load_program(CRANFIELD), None) == \
+        ROOT / "examples" / "cranfield" / "cranfield.assembly.xmi"
+    # the layout highlap run writes: <out>/demo.tasks.xmi beside <out>/generated/demo/
+    tasks = save_program(tmp_path)
+    generate(tasks, tmp_path / "generated", ["python_controller"])
+    program = load_program(tmp_path / "generated" / "demo")
+    assert _assembly_path(tmp_path / "generated", program, None).resolve() == (tmp_path / "demo.assembly.xmi").resolve()
+    assert _assembly_path(tasks, program, None).resolve() == (tmp_path / "demo.assembly.xmi").resolve()
+    assert _assembly_path(tasks, program, "other.assembly.xmi") == Path("other.assembly.xmi")
+    alone = tmp_path / "a" / "b"
+    shutil.copytree(tmp_path / "generated" / "demo", alone / "demo")
+    with pytest.raises(SimulationError, match="pass --assembly FILE"):
+        _assembly_path(alone / "demo", load_program(alone / "demo"), None)

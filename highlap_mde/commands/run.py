@@ -1,28 +1,31 @@
 """``highlap run``: every stage on one assembly model (the main job).
 
-validate -> plan -> classify + decompose -> generate, each stage reading the file
-the previous one saved (so a user can restart from any of them), all into one
-output folder::
+validate -> plan -> classify + decompose -> generate -> simulate, each stage reading
+the file the previous one saved (so a user can restart from any of them), all into
+one output folder::
 
     highlap-out/<name>/<name>.andor.xmi, .plan.txt, .andor.dot, .andor.svg   plan
     highlap-out/<name>/<name>.tasks.xmi, .tasks.md, .tasks.html             decompose
     highlap-out/<name>/generated/<name>/                                    generate
+    highlap-out/<name>/sim/report.json, report.html, plots/, frames/, <name>.gif   simulate
+
+The simulation runs the generated controllers on the pybullet workcell; the run
+fails (exit 1) when a task fails or a part is not in place.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import time
 from typing import Any
 
-from highlap_mde.commands import decompose, generate, plan
+from highlap_mde.commands import decompose, generate, plan, simulate
 from highlap_mde.commands._common import Log, Outcome, model_name, output_dir
 
 NAME = "run"
-HELP = ("run all stages on an assembly model: validate, plan, classify, decompose, generate "
-        "(simulation is not built yet); outputs into -o DIR (default ./highlap-out/<name>/)")
-
-NOT_BUILT = ("simulate",)
+HELP = ("run all stages on an assembly model: validate, plan, classify, decompose, generate, simulate; "
+        "outputs into -o DIR (default ./highlap-out/<name>/)")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -31,6 +34,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="the output folder (default: ./highlap-out/<name>/)")
     parser.add_argument("--force", action="store_true",
                         help="let generate overwrite generated files that were edited by hand")
+    parser.add_argument("--no-simulate", action="store_true",
+                        help="stop after generate (do not run the controllers on the pybullet workcell)")
 
 
 def _stage(module: Any, log: Log, **values: Any) -> Outcome:
@@ -82,11 +87,27 @@ def run(args: argparse.Namespace, log: Log) -> Outcome:
            f"{len(gdoc['files'])} files into {out / 'generated'} ({gdoc['written']} written, "
            f"{gdoc['unchanged']} unchanged, {gdoc['removed']} removed)")
 
-    for stage in NOT_BUILT:
-        stages.append({"stage": stage, "ok": None, "built": False})
-        lines.append(f"{stage}: not built yet, skipped")
+    ok = True
+    if args.no_simulate:
+        stages.append({"stage": "simulate", "ok": None, "skipped": True})
+        lines.append("simulate: skipped (--no-simulate)")
+    elif importlib.util.find_spec("highlap_mde.sim") is None:
+        stages.append({"stage": "simulate", "ok": None, "built": False})
+        lines.append("simulate: the pybullet workcell is not built yet, skipped")
+    else:
+        t = time.perf_counter()
+        program = out / "generated" / name
+        log(f"simulate {program} on the pybullet workcell")
+        simulated = _stage(simulate, log, model=str(program), output=str(out / "sim"),
+                           video=str(out / "sim" / f"{name}.gif"), progress=not args.json)
+        seconds = time.perf_counter() - t
+        ok = simulated.code == 0
+        stages.append({"stage": "simulate", "ok": ok, "seconds": round(seconds, 3), "result": simulated.document})
+        lines.append(f"simulate ({seconds:.2f} s): " + simulate.summary(simulated.document))
+        lines.append(f"simulation report: {out / 'sim' / 'report.html'}")
     lines.append(f"outputs in {out}")
-    return Outcome({"ok": True, "model": args.model, "output": str(out), "stages": stages}, "\n".join(lines), 0)
+    return Outcome({"ok": ok, "model": args.model, "output": str(out), "stages": stages}, "\n".join(lines),
+                   0 if ok else 1)
 
 
 COMMAND = (NAME, HELP, add_arguments, run)

@@ -16,18 +16,21 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import math
 import sys
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from highlap_mde._resources import data_dir
 from highlap_mde.commands._common import Log, Outcome, UsageError, model_name
 from highlap_mde.errors import SimulationError
 from highlap_mde.runtime.robot import Robot
 from highlap_mde.simreport.pictures import VIDEO_SUFFIXES, mp4_available
 from highlap_mde.simreport.program import Program, find_program_folder, load_program
 from highlap_mde.simreport.recorder import Activity
-from highlap_mde.simreport.scene import Scene
+from highlap_mde.simreport.scene import PartState, Scene
 from highlap_mde.simreport.simulate import SimulationResult, SimulationSettings, simulate
 
 NAME = "simulate"
@@ -52,6 +55,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--frames", metavar="DIR", help="where the keyframes go (default: <output>/frames)")
     parser.add_argument("--video", metavar="FILE", help="write a video of the run (.gif, or .mp4 with imageio-ffmpeg)")
     parser.add_argument("--gui", action="store_true", help="open pybullet's window and run in real time")
+    parser.add_argument("--assembly", metavar="FILE",
+                        help="the assembly model (default: the one the task model references, else the shipped "
+                             "example of the program's name)")
+    parser.add_argument("--workcell", metavar="FILE", help="the workcell description (default: sim/workcell.json)")
     parser.add_argument("--backend", choices=BACKENDS, default="workcell",
                         help="workcell: the pybullet physics (default); kinematic: the kinematic test robot "
                              "(no physics, no part poses, no pictures)")
@@ -82,7 +89,7 @@ def _settings(args: argparse.Namespace) -> SimulationSettings:
         raise UsageError("the kinematic test robot has no feeder, camera or window: "
                          "--noise, --locate-noise and --gui need --backend workcell")
     return SimulationSettings(backend=args.backend, seed=args.seed, noise_mm=mm, noise_deg=deg,
-                              locate_noise_mm=args.locate_noise, task=args.task,
+                              locate_noise_mm=args.locate_noise, task=args.task, real_time=args.gui,
                               frames=Path(args.frames) if args.frames else None, video=video)
 
 
@@ -103,18 +110,86 @@ def _program(path: Path, work: Path, log: Log) -> Program:
     return load_program(find_program_folder(folders[0] if len(folders) == 1 else work))
 
 
-def _backend(args: argparse.Namespace, program: Program, s: SimulationSettings) -> tuple[Robot, Scene | None]:
-    if args.backend == "kinematic":
+def _assembly_path(source: Path, program: Program, option: str | None) -> Path:
+    """The assembly model the program was generated from: ``--assembly``, else the task
+    model's reference (a TASKS input, or ``<name>.tasks.xmi`` beside the generated folder as
+    ``highlap run`` lays it out), else the shipped example of that name."""
+    if option:
+        return Path(option)
+    candidates = [source] if source.is_file() else []
+    candidates += [d / f"{program.name}.tasks.xmi" for d in (program.folder.parent, program.folder.parent.parent)]
+    for tasks in candidates:
+        if tasks.is_file():
+            from highlap_mde.model.resource import ModelSet
+
+            models = ModelSet()
+            loaded = models.load(tasks, expected="task.TaskProgram")
+            resource = loaded.assembly.eResource if loaded.assembly is not None else None
+            if resource is not None:
+                return Path(resource.uri.plain)
+    shipped = data_dir("examples") / program.name / f"{program.name}.assembly.xmi"
+    if shipped.is_file():
+        return shipped
+    raise SimulationError(f"cannot find the assembly model of the program {program.name} (the workcell is "
+                          "built from its solids); pass --assembly FILE", str(program.folder))
+
+
+class _Parts:
+    """The workcell as the report's :class:`Scene`: its parts and its camera."""
+
+    def __init__(self, workcell: Any) -> None:
+        self.workcell = workcell
+
+    def parts(self) -> list[PartState]:
+        held = getattr(self.workcell, "held", None)
+        name = getattr(held, "name", None)
+        return [PartState(p.name, p.pose, p.assembled, p.supply, p.name == name) for p in self.workcell.parts()]
+
+    def render(self, width: int, height: int) -> Any:
+        return self.workcell.render(width, height)
+
+
+def _backend(source: Path, program: Program, s: SimulationSettings, assembly: str | None,
+             workcell: str | None, gui: bool) -> tuple[Robot, Scene | None]:
+    if s.backend == "kinematic":
         from highlap_mde.runtime.kinematic import KinematicRobot
 
         return KinematicRobot(), None
     try:
-        importlib.import_module("highlap_mde.sim")
+        sim = importlib.import_module("highlap_mde.sim")
     except ImportError:
         raise SimulationError("the pybullet workcell (highlap_mde.sim) is not built yet; "
                               "--backend kinematic runs the controllers on the kinematic test robot",
                               str(program.folder)) from None
-    raise SimulationError("the pybullet workcell cannot be built for this program yet", str(program.folder))
+    from highlap_mde.model.resource import ModelSet
+
+    model = ModelSet().load(_assembly_path(source, program, assembly), expected="assembly.Assembly")
+    config = sim.load_config(workcell)
+    config["camera"]["noise_position"] = s.locate_noise_mm / 1000.0
+    feeder = config.setdefault("feeder", {})
+    feeder["position"] = s.noise_mm / 1000.0
+    feeder["angle"] = math.radians(s.noise_deg)
+    cell = sim.Workcell(model, program.tasks, config, start_after=(s.task or 1) - 1, seed=s.seed, gui=gui)
+    return cell, _Parts(cell)
+
+
+def simulate_program(source: Path, output: Path, settings: SimulationSettings | None = None, *,
+                     assembly: str | None = None, workcell: str | None = None, gui: bool = False,
+                     log: Log | None = None, progress: Callable[[Activity], None] | None = None) -> SimulationResult:
+    """Import the program in ``source`` (a generated folder or a task model), run it on the
+    backend of ``settings`` and write the report into ``output``; the result."""
+    s = settings or SimulationSettings()
+    with tempfile.TemporaryDirectory(prefix="highlap-simulate-") as work:
+        program = _program(source, Path(work), log or Log(quiet=True))
+        if s.task is not None and not 1 <= s.task <= len(program.tasks):
+            raise UsageError(f"--task {s.task}: the program {program.name} has tasks 1..{len(program.tasks)}")
+        robot, scene = _backend(source, program, s, assembly, workcell, gui)
+        try:
+            return simulate(program, robot, scene, output, s, progress=progress)
+        finally:
+            close = getattr(robot, "close", None)
+            if callable(close):
+                close()
 
 
 class _ProgressLine:
@@ -177,24 +252,23 @@ def simulate_outcome(result: SimulationResult, output: Path) -> Outcome:
     return Outcome(doc, text, 0 if result.ok else 1)
 
 
+def default_output(source: Path) -> Path:
+    """``highlap-out/<name>/sim`` for the program in ``source``."""
+    return Path("highlap-out") / model_name(source.name if source.is_dir() else source) / "sim"
+
+
 def run(args: argparse.Namespace, log: Log) -> Outcome:
     s = _settings(args)
-    path = Path(args.model)
-    with tempfile.TemporaryDirectory(prefix="highlap-simulate-") as work:
-        program = _program(path, Path(work), Log(quiet=True) if args.json else log)
-        if s.task is not None and not 1 <= s.task <= len(program.tasks):
-            raise UsageError(f"--task {s.task}: the program {program.name} has tasks 1..{len(program.tasks)}")
-        output = Path(args.output) if args.output else Path("highlap-out") / model_name(program.name) / "sim"
-        robot, scene = _backend(args, program, s)
-        line = _ProgressLine() if not args.json and sys.stderr.isatty() else None
-        try:
-            result = simulate(program, robot, scene, output, s, progress=line)
-        finally:
-            if line is not None:
-                line.close()
-            close = getattr(robot, "close", None)
-            if callable(close):
-                close()
+    source = Path(args.model)
+    output = Path(args.output) if args.output else default_output(source)
+    progress = getattr(args, "progress", not args.json)
+    line = _ProgressLine() if progress and sys.stderr.isatty() else None
+    try:
+        result = simulate_program(source, output, s, assembly=args.assembly, workcell=args.workcell, gui=args.gui,
+                                  log=Log(quiet=True) if args.json else log, progress=line)
+    finally:
+        if line is not None:
+            line.close()
     return simulate_outcome(result, output)
 
 

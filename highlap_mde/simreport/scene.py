@@ -24,13 +24,15 @@ DROP_DISTANCE_MM = 5.0
 
 @dataclass(frozen=True)
 class PartState:
-    """One part now: its pose, the pose it has in the assembled product and the
-    pose it was supplied at (None for the fixed component, which starts in place)."""
+    """One part now: its pose, the pose it has in the assembled product, the
+    pose it was supplied at (None for the fixed component, which starts in place)
+    and whether the gripper holds it."""
 
     name: str
     pose: Frame
     assembled: Frame
     supply: Frame | None = None
+    held: bool = False
 
     @property
     def position_error_mm(self) -> float:
@@ -48,8 +50,8 @@ class PartState:
 
     @property
     def dropped(self) -> bool:
-        """The part left its supply place but did not arrive in its assembled pose."""
-        if self.in_place or self.supply is None:
+        """The part left its supply place, is not held and did not arrive in its assembled pose."""
+        if self.in_place or self.supply is None or self.held:
             return False
         return self.pose.distance(self.supply) * 1000.0 > DROP_DISTANCE_MM
 

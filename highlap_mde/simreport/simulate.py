@@ -49,6 +49,7 @@ class SimulationSettings:
     keyframes: bool = True
     video: Path | None = None
     video_hz: float = 4.0
+    real_time: bool = False
     keyframe_size: tuple[int, int] = (640, 480)
     video_size: tuple[int, int] = (320, 240)
 
@@ -100,6 +101,10 @@ def simulate(program: Program, robot: Robot, scene: Scene | None, output: Path,
 
     def on_step(rec: Recorder) -> None:
         r = rec.last
+        if s.real_time and r is not None:
+            ahead = r.time - (time.perf_counter() - started)
+            if ahead > 0.0:
+                time.sleep(ahead)
         if s.video is not None and r is not None and r.time >= next_picture[0]:
             image = render(s.video_size)
             if image is not None:
@@ -139,7 +144,10 @@ def simulate(program: Program, robot: Robot, scene: Scene | None, output: Path,
             files.append(keyframes[task_report.task])
             entry["keyframe"] = _relative(keyframes[task_report.task], output)
         tasks.append(entry)
-    parts = scene.parts() if scene is not None else []
+    # the parts that should be in place after the run: the fixed ones and those of the tasks up to the last
+    last = s.task if s.task is not None else len(program.tasks)
+    placed = {n for t in program.tasks[:last] for n in t.active}
+    parts = [p for p in (scene.parts() if scene is not None else []) if p.supply is None or p.name in placed]
     sim_seconds = sum(t["sim_seconds"] for t in tasks)
     document: dict[str, Any] = {
         "ok": report.ok and all(p.in_place for p in parts),

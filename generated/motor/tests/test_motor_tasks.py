@@ -1,13 +1,16 @@
 """Model-validation tests of the robot program motor: the invariants of the
-task model, and each task's controller run on the kinematic test robot.
+task model, each task's controller run on the kinematic test robot, and each task
+simulated alone from its start state on the pybullet workcell (slow).
 
 Run them after editing the model and regenerating: ``pytest generated/motor``.
 """
 # Generated from motor.tasks.xmi by highlap-mde 0.1.0 (target validation_tests).
 # Do not edit outside user-code regions; regenerate with `highlap generate`.
 
+import importlib.util
 import json
 import math
+from pathlib import Path
 
 import pytest
 
@@ -88,6 +91,9 @@ SEARCHING = (
 )
 
 WORKCELL = json.loads((data_dir("sim") / "workcell.json").read_text(encoding="utf-8"))
+
+#: the folder of this program (what `highlap simulate` imports)
+PROGRAM = Path(__file__).resolve().parents[1]
 
 
 def _conditions(p):
@@ -177,6 +183,31 @@ def test_program_runs_in_plan_order():
     report = controller.run(KinematicRobot())
     assert report.ok, [t.message for t in report.tasks if not t.ok]
     assert [t.task for t in report.tasks] == list(TASKS)
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(
+    importlib.util.find_spec("highlap_mde.sim") is None,
+    reason="the pybullet workcell (highlap_mde.sim) is not built",
+)
+@pytest.mark.parametrize("number", range(1, len(TASKS) + 1), ids=list(TASKS))
+def test_task_succeeds_in_the_physics_simulation(number, tmp_path):
+    """The task alone on the pybullet workcell, from the state in which the tasks before it
+    are done: it ends ok and its parts lie within 1 mm and 1 degree of their assembled poses."""
+    from highlap_mde.commands.simulate import simulate_program
+    from highlap_mde.simreport import SimulationSettings
+
+    result = simulate_program(
+        PROGRAM, tmp_path, SimulationSettings(task=number, plots=False, keyframes=False)
+    )
+    doc = result.document
+    task = doc["tasks"][0]
+    assert task["ok"], f"{task['name']}: {doc['failure']}"
+    for part in doc["parts"]:
+        assert part["in_place"], (
+            f"{part['name']}: {part['position_error_mm']} mm, "
+            f"{part['angle_error_deg']} deg from its assembled pose"
+        )
 
 
 # region user: tests
