@@ -331,3 +331,18 @@ def test_a_part_the_camera_does_not_see_ends_the_task_with_failure() -> None:
     report = run_task(Gone(), _pick(locate=True))
     assert report.status == "failure" and report.outcomes[-1].label == "Locate part"
     assert "Peg not found" in report.message
+
+
+def test_the_tcp_lateral_measure_is_the_search_offset_of_a_tilted_approach() -> None:
+    from highlap_mde.runtime import TaskGeometry
+
+    # the tilted TCP lies 5 mm off the hole axis; the tip (17 mm below it) on the axis
+    tilted = Frame(0.005, 0.0, 0.10, 0.0, 0.7071067811865475, 0.7071067811865476, 0.0)
+    frames = {**FRAMES, "approach_hole_tilt": tilted}
+    task = TaskSpec("T", "PegInHole", (Primitive("p", Move("hole", FRAMES["hole"])),), frames=frames)
+    g = TaskGeometry(task)
+    assert g.offset_of(tilted.position, at_tip=False) == pytest.approx(0.0)
+    assert g.offset_of(tilted.translated((0.0, 0.0015, 0.02)).position, at_tip=False) == pytest.approx(0.0015)
+    # the tip is measured from the hole axis
+    assert g.offset_of(g.entry, at_tip=True) == pytest.approx(0.0)
+    assert g.offset_of(tilted.position, at_tip=True) == pytest.approx(g.lateral(tilted.position))

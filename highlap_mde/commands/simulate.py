@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import importlib.util
 import math
 import sys
 import tempfile
@@ -149,18 +150,17 @@ class _Parts:
         return self.workcell.render(width, height)
 
 
-def _backend(source: Path, program: Program, s: SimulationSettings, assembly: str | None,
+def make_backend(source: Path, program: Program, s: SimulationSettings, assembly: str | None,
              workcell: str | None, gui: bool) -> tuple[Robot, Scene | None]:
     if s.backend == "kinematic":
         from highlap_mde.runtime.kinematic import KinematicRobot
 
         return KinematicRobot(), None
-    try:
-        sim = importlib.import_module("highlap_mde.sim")
-    except ImportError:
+    if importlib.util.find_spec("highlap_mde.sim") is None:
         raise SimulationError("the pybullet workcell (highlap_mde.sim) is not built yet; "
                               "--backend kinematic runs the controllers on the kinematic test robot",
-                              str(program.folder)) from None
+                              str(program.folder))
+    sim = importlib.import_module("highlap_mde.sim")
     from highlap_mde.model.resource import ModelSet
 
     model = ModelSet().load(_assembly_path(source, program, assembly), expected="assembly.Assembly")
@@ -183,7 +183,7 @@ def simulate_program(source: Path, output: Path, settings: SimulationSettings | 
         program = _program(source, Path(work), log or Log(quiet=True))
         if s.task is not None and not 1 <= s.task <= len(program.tasks):
             raise UsageError(f"--task {s.task}: the program {program.name} has tasks 1..{len(program.tasks)}")
-        robot, scene = _backend(source, program, s, assembly, workcell, gui)
+        robot, scene = make_backend(source, program, s, assembly, workcell, gui)
         try:
             return simulate(program, robot, scene, output, s, progress=progress)
         finally:

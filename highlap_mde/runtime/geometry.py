@@ -93,6 +93,18 @@ class TaskGeometry:
         d = sub(p, self.entry)
         return norm(sub(d, scale(self.axis, dot(d, self.axis))))
 
+    def offset_of(self, p: Vec, at_tip: bool) -> float:
+        """The lateral measure ``.xy`` of a point (m): for the tip, its distance from the
+        hole axis; for the TCP, its distance from the axis-parallel line through the
+        search's start (the unshifted ``approach_hole_tilt``, else the hole axis), so that
+        a tilted TCP, which lies off the hole axis by the tilt, measures the search
+        offset alone (``S_Ip(TCP.xy) ≥ searcharea_xy``)."""
+        start = self.task.frames.get("approach_hole_tilt")
+        if at_tip or start is None:
+            return self.lateral(p)
+        d = sub(p, start.position)
+        return norm(sub(d, scale(self.axis, dot(d, self.axis))))
+
     def frame(self, name: str) -> Frame:
         """The frame ``name`` as it holds now (shifted while a search runs)."""
         if name in COMPUTED_FRAMES:

@@ -144,7 +144,7 @@ class Evaluation:
             if where.measure == "z":
                 return self.g.height(point)
             if where.measure == "xy":
-                return self.g.lateral(point)
+                return self.g.offset_of(point, where.at_tip)
             return point if where.at_tip else self.r.tcp
         if kind == "Ep" and prop == "object":
             return self.r.part_pose
@@ -234,12 +234,12 @@ class Evaluation:
             return held if op == "eq" else not held
         name = value.name if isinstance(value, FrameRef) else value
         lateral = where.measure == "xy" or (not where.measure and isinstance(name, str) and name.endswith("xy"))
-        mine = self.g.lateral(point) if lateral else self.g.height(point)
+        mine = self.g.offset_of(point, where.at_tip) if lateral else self.g.height(point)
         if frame_name is None:
             return _order(mine, op, self._number(value))
         # against a frame's height: within the pose tolerance, like = on poses
         origin = self.g.frame(frame_name).position
-        threshold = self.g.lateral(origin) if lateral else self.g.height(origin)
+        threshold = self.g.offset_of(origin, where.at_tip) if lateral else self.g.height(origin)
         tol = self.g.param("pose_tolerance")
         if op in ("ge", "gt"):
             return mine >= threshold - tol

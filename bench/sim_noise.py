@@ -1,0 +1,113 @@
+"""Robustness of the Cranfield program under feeder noise, with and without LocateObject.
+
+For each seed the whole Cranfield program runs on the pybullet workcell with every
+supplied part's start pose perturbed by up to ±MM and ±DEG (uniform, seeded) and the
+camera's position noise (standard deviation ``--locate-noise`` mm), twice:
+
+* with the shipped skill library (``Locate part`` before each grasp: the committed
+  ``generated/cranfield`` controllers);
+* with the library as the paper gives it (the same file without ``Locate part``,
+  ``highlap_mde.transform.library.write_library_without_locate``), decomposed and
+  generated afresh: it grasps where the model says the part is.
+
+A run succeeds when every task is ok and every part lies within 1 mm and 1° of its
+assembled pose. Prints one line per run and the counts; ``--json`` prints the record:
+``seeds``, ``succeeded``, ``succeeded_without_locate``, the noise, and per run the
+failing task, primitive, status and condition.
+
+    python bench/sim_noise.py [--seeds 20] [--noise 2,2] [--locate-noise 0.2] [--json]
+                              [--out bench/sim_noise.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[1]
+PROGRAM = ROOT / "generated" / "cranfield"
+EXAMPLE = ROOT / "examples" / "cranfield" / "cranfield.assembly.xmi"
+
+
+def _paper_program(work: Path) -> Path:
+    """Decompose and generate Cranfield with the library without LocateObject; the program folder."""
+    from highlap_mde.cli import main
+    from highlap_mde.codegen import generate
+    from highlap_mde.transform.library import write_library_without_locate
+
+    library = write_library_without_locate(work / "paper_library.xmi")
+    models = work / "models"
+    if main(["decompose", str(EXAMPLE), "-o", str(models), "--library", str(library), "--json"]) != 0:
+        raise SystemExit("decompose with the paper's library failed")
+    generate(models / "cranfield.tasks.xmi", work / "generated", ["python_controller"])
+    return work / "generated" / "cranfield"
+
+
+def _run(program: Path, seed: int, mm: float, deg: float, locate_mm: float) -> dict[str, Any]:
+    from highlap_mde.commands.simulate import simulate_program
+    from highlap_mde.simreport import SimulationSettings
+
+    settings = SimulationSettings(seed=seed, noise_mm=mm, noise_deg=deg, locate_noise_mm=locate_mm, plots=False,
+                                  keyframes=False)
+    with tempfile.TemporaryDirectory() as out:
+        started = time.perf_counter()
+        doc = simulate_program(program, Path(out), settings, assembly=str(EXAMPLE)).document
+    return {"seed": seed, "ok": doc["ok"], "failure": doc["failure"],
+            "tasks_ok": sum(1 for t in doc["tasks"] if t["ok"]),
+            "search_steps": sum(t["search_steps"] for t in doc["tasks"]),
+            "worst_position_error_mm": max((p["position_error_mm"] for p in doc["parts"]), default=None),
+            "worst_angle_error_deg": max((p["angle_error_deg"] for p in doc["parts"]), default=None),
+            "peak_force": doc["peak_force"], "real_time_factor": doc["real_time_factor"],
+            "wall_seconds": round(time.perf_counter() - started, 1)}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--seeds", type=int, default=20, help="number of seeds (0, 1, ...)")
+    parser.add_argument("--noise", default="2,2", help="feeder noise MM,DEG (uniform bounds)")
+    parser.add_argument("--locate-noise", type=float, default=0.2, help="camera position noise (mm, std dev)")
+    parser.add_argument("--without-locate", action=argparse.BooleanOptionalAction, default=True,
+                        help="also run the library without LocateObject (default: yes)")
+    parser.add_argument("--json", action="store_true", help="print one JSON document")
+    parser.add_argument("--out", default=str(Path(__file__).with_name("sim_noise.json")), help="JSON file written")
+    args = parser.parse_args(argv)
+    mm, deg = (float(v) for v in args.noise.split(","))
+    runs: dict[str, list[dict[str, Any]]] = {"with_locate": [], "without_locate": []}
+    with tempfile.TemporaryDirectory() as work:
+        programs = {"with_locate": PROGRAM}
+        if args.without_locate:
+            programs["without_locate"] = _paper_program(Path(work))
+        for seed in range(args.seeds):
+            for key, program in programs.items():
+                run = _run(program, seed, mm, deg, args.locate_noise)
+                runs[key].append(run)
+                if not args.json:
+                    f = run["failure"]
+                    why = "" if run["ok"] else (f" {f['task']} '{f['primitive']}' {f['status']}: "
+                                                f"{f['condition'] or f['message']}" if f else "")
+                    print(f"seed {seed:2d} {key:15s} {'ok  ' if run['ok'] else 'FAIL'} "
+                          f"{run['tasks_ok']}/9 tasks, worst {run['worst_position_error_mm']} mm, "
+                          f"{run['search_steps']} search steps, {run['wall_seconds']} s{why}", flush=True)
+    record = {
+        "seeds": args.seeds, "noise_mm": mm, "noise_deg": deg, "locate_noise_mm": args.locate_noise,
+        "succeeded": sum(1 for r in runs["with_locate"] if r["ok"]),
+        "succeeded_without_locate": (sum(1 for r in runs["without_locate"] if r["ok"])
+                                     if args.without_locate else None),
+        "runs": runs, "machine": "shared 2-core machine (other jobs running)",
+    }
+    Path(args.out).write_text(json.dumps(record, indent=1) + "\n", encoding="utf-8")
+    if args.json:
+        print(json.dumps(record, indent=1))
+    else:
+        print(f"{record['succeeded']}/{args.seeds} seeds assembled the product with LocateObject, "
+              f"{record['succeeded_without_locate']}/{args.seeds} without")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
