@@ -15,7 +15,9 @@ Plus the counts: parts, nodes, hyperarcs (or the expanded fraction), sweeps and 
 programmes run, cache hits, the best plan's cost and the plan count. Modes:
 
 * ``full``: the complete AND/OR graph (the path the planner has always taken);
-* further modes as the planner offers them (:data:`MODES`).
+* ``best-only``: the top-down branch-and-bound search for the best plan alone
+  (:mod:`highlap_mde.planning.topdown`); nodes and hyperarcs are then those of the plan,
+  ``subassemblies`` counts the expanded ones.
 
 A record whose process exceeds ``--cap`` seconds is reported with ``finished: false``
 (the time is then a lower bound); larger sizes of that family and mode are skipped.
@@ -44,7 +46,8 @@ import synthetic  # noqa: E402
 
 #: mode -> what the planner is asked (keyword arguments of PlanOptions)
 MODES: dict[str, dict[str, Any]] = {
-    "full": {},
+    "full": {"best_only": False},
+    "best-only": {"best_only": True},
 }
 
 

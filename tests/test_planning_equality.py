@@ -46,3 +46,21 @@ def test_plan_is_the_recorded_one(name: str, spec: str, options: dict, tmp_path:
     got = fingerprint(graph, target)
     diff = _first_difference(got, RECORDED[name])
     assert diff is None, diff
+
+
+BEST_ONLY = [c for c in CASES if not c[2].get("connectivity_only") and c[2].get("k_best", 1) == 1]
+
+
+@pytest.mark.parametrize(("name", "spec", "options"), BEST_ONLY, ids=[c[0] for c in BEST_ONLY])
+def test_best_only_finds_the_recorded_best_plan(name: str, spec: str, options: dict, tmp_path: Path) -> None:
+    """The top-down search without the whole graph keeps the same best plan: the same
+    hyperarcs (nodes, stabilities, costs, depart directions) in the same order, the same cost."""
+    graph, target = plan_case(spec, {**options, "best_only": True}, tmp_path)
+    got = fingerprint(graph, target)
+    recorded = RECORDED[name]
+    diff = _first_difference(got["best"], recorded["best"], "best")
+    assert diff is None, diff
+    assert got["plans"][0][1] == pytest.approx(recorded["plans"][0][1], abs=1e-12)
+    assert got["plan_count"] is None  # not counted without the whole graph
+    # the graph holds the plan only: one node per subassembly of the plan tree
+    assert got["counts"] == [2 * len(graph.assembly.components) - 1, len(graph.assembly.components) - 1]

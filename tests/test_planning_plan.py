@@ -310,6 +310,30 @@ def test_cli_plan_json(tmp_path, capsys):
         assert (tmp_path / f"motor{suffix}").is_file()
 
 
+def test_cli_plan_best_only_keeps_the_best_plan_and_does_not_count(tmp_path, capsys):
+    code, out, err = run_cli(["plan", str(MOTOR), "-o", str(tmp_path / "full"), "--json", "--full"], capsys)
+    assert code == 0, err
+    full = json.loads(out)
+    code, out, err = run_cli(["plan", str(MOTOR), "-o", str(tmp_path / "best"), "--json", "--best-only"], capsys)
+    assert code == 0, err
+    best = json.loads(out)
+    assert (full["mode"], best["mode"]) == ("full", "best-only")
+    assert best["plans"] is None and full["plans"] == 3
+    def steps(doc):  # hyperarc numbers differ: the smaller graph numbers its own
+        return [{k: v for k, v in step.items() if k != "number"} for step in doc["best_plan"]]
+
+    assert steps(best) == steps(full) and best["best_cost"] == full["best_cost"]
+    assert err == ""  # no progress line without a terminal
+    saved = ModelSet().load(tmp_path / "best" / "motor.andor.xmi")
+    assert saved.planCount is None and len(saved.plans) == 1
+    # the k best need the whole graph, and the two modes exclude each other
+    code, out, _ = run_cli(["plan", str(MOTOR), "-o", str(tmp_path / "k"), "--json", "--best-only", "-k", "2"], capsys)
+    assert code == 1 and "--full" in json.loads(out)["error"]
+    with pytest.raises(SystemExit) as exc:
+        main(["plan", str(MOTOR), "--best-only", "--full"])
+    assert exc.value.code == 2
+
+
 def test_cli_plan_draws_the_svg_with_graphviz(tmp_path, capsys, graphviz):
     code, _, err = run_cli(["plan", str(MOTOR), "-o", str(tmp_path)], capsys)
     assert code == 0, err

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -34,6 +35,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--connectivity-only", action="store_true",
                         help="no geometry and no stability: every connected cut is a hyperarc (for counting; "
                              "stabilities are then not analysed and not set)")
+    mode = parser.add_mutually_exclusive_group()
+    mode.add_argument("--best-only", action="store_true",
+                      help="search the best plan top-down with branch-and-bound instead of building the whole "
+                           "AND/OR graph (the default above 12 parts); the graph then holds that plan only and "
+                           "the plans are not counted")
+    mode.add_argument("--full", action="store_true",
+                      help="build the whole AND/OR graph and count its plans, whatever the size")
     parser.add_argument("--write-contacts", action="store_true",
                         help="also write the assembly with the derived physical contacts (derived=true) as "
                              "<name>.assembly.xmi into the output folder, for viewing in Eclipse; the AND/OR "
@@ -90,9 +98,15 @@ def run(args: argparse.Namespace, log: Log) -> Outcome:
     name = model_name(model)
     out = output_dir(model, args.output)
     t0 = time.perf_counter()
+    best_only = True if args.best_only else False if args.full else None
+    progress = _ProgressLine() if not args.json and sys.stderr.isatty() else None
     options = PlanOptions(connectivity_only=args.connectivity_only, weights=weights or None, k_best=args.k_best,
-                          progress=log)
-    graph, result = plan_with_result(assembly, options)
+                          progress=progress, best_only=best_only)
+    try:
+        graph, result = plan_with_result(assembly, options)
+    finally:
+        if progress is not None:
+            progress.done()
     seconds = time.perf_counter() - t0
     if not graph.plans:
         raise PlanningError(f"{model}: no feasible assembly plan: the AND/OR graph has {len(graph.nodes)} nodes "
@@ -144,7 +158,8 @@ def run(args: argparse.Namespace, log: Log) -> Outcome:
         "output": [str(p) for p in written],
         "nodes": len(graph.nodes),
         "hyperarcs": len(graph.hyperarcs),
-        "plans": int(graph.planCount),
+        "plans": None if graph.planCount is None else int(graph.planCount),
+        "mode": result.stats.get("mode", "full"),
         "seconds": round(seconds, 4),
         "timings": {k: round(v, 4) for k, v in result.timings.items()},
         "weights": result.weights,
@@ -155,7 +170,8 @@ def run(args: argparse.Namespace, log: Log) -> Outcome:
     if svg_note:
         document["note"] = svg_note
     lines = [str(d) for d in result.warnings]
-    lines.append(f"{model}: {len(graph.nodes)} nodes, {len(graph.hyperarcs)} hyperarcs, {graph.planCount} plans "
+    counted = f"{graph.planCount} plans" if graph.planCount is not None else "plans not counted (best plan only)"
+    lines.append(f"{model}: {len(graph.nodes)} nodes, {len(graph.hyperarcs)} hyperarcs, {counted} "
                  f"in {seconds:.2f} s; best plan cost {best.totalCost:.5f}:")
     for k, step in enumerate(best_plan, start=1):
         lines.append(f"  {k}. {', '.join(step['active'])} -> {', '.join(step['passive'])} "
@@ -164,6 +180,23 @@ def run(args: argparse.Namespace, log: Log) -> Outcome:
     if svg_note:
         lines.append(svg_note)
     return Outcome(document, "\n".join(lines), 0)
+
+
+class _ProgressLine:
+    """Progress of a long plan on one terminal line of stderr, rewritten in place."""
+
+    def __init__(self) -> None:
+        self.shown = False
+
+    def __call__(self, message: str) -> None:
+        sys.stderr.write(f"\r{message}\x1b[K")
+        sys.stderr.flush()
+        self.shown = True
+
+    def done(self) -> None:
+        if self.shown:
+            sys.stderr.write("\n")
+            sys.stderr.flush()
 
 
 def result_contacts(result: Any) -> list[Any]:

@@ -24,6 +24,7 @@ memoises nodes, so each subassembly appears once however many cuts produce it.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import Any
@@ -211,6 +212,7 @@ def enumerate_nodes(
     queue = [root]
     result.nodes = queue  # grows as nodes are found
     head = 0
+    last = time.perf_counter()
     while head < len(queue):
         node = queue[head]
         head += 1
@@ -236,6 +238,8 @@ def enumerate_nodes(
                 seen.add(b)
                 queue.append(b)
         result.cuts[node] = accepted
-        if progress is not None and head % 500 == 0:
-            progress(f"planning: {head} of {len(queue)} nodes, {result.examined} cuts examined")
+        if progress is not None and time.perf_counter() - last >= 1.0:
+            last = time.perf_counter()
+            progress(f"planning (full graph): {head} of {len(queue)} nodes expanded, {result.examined} cuts "
+                     f"examined, {result.hyperarc_count} feasible, best cost not known before the end")
     return result

@@ -106,7 +106,8 @@ def to_model(result: Any, assembly: Any, name: str | None = None) -> Any:
     for c in CRITERIA:
         setattr(w, c, float(result.weights[c]))
     graph.weights = w
-    graph.planCount = int(result.plan_count)
+    if result.plan_count is not None:  # None: not counted (the best-plan search)
+        graph.planCount = int(result.plan_count)
     for rank, plan in enumerate(result.plans, start=1):
         p = A.AssemblyPlan(rank=rank, totalCost=float(round(plan.cost, 12)) + 0.0)
         for arc in plan.arcs:

@@ -44,7 +44,12 @@ from highlap_mde.planning.stability import (
     equilibrium,
 )
 
-__all__ = ["PlanOptions", "ArcResult", "NodeResult", "PlanResult", "Rejection", "run_planner"]
+__all__ = ["PlanOptions", "ArcResult", "NodeResult", "PlanResult", "Rejection", "run_planner", "FULL_MAX_PARTS"]
+
+#: products with more parts than this get the best plan only, unless the full graph is asked
+#: for (``PlanOptions.best_only=False``, ``highlap plan --full``): the full AND/OR graph of
+#: n interchangeable parts has 2^n subassemblies and n! plans
+FULL_MAX_PARTS = 12
 
 _AXES = np.array([[0, 0, 1], [0, 0, -1], [1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0]], float)
 
@@ -58,10 +63,15 @@ class PlanOptions:
     ``k_best``: how many best plans to keep. ``stable_only``: reject cuts with a half
     that is stable in no orientation (NONE) instead of costing them. ``check_contacts``:
     compare derived contacts with the meshes (warnings). ``progress``: a callable for
-    progress lines (stderr), used for large assemblies.
+    progress lines (stderr), used for large assemblies. ``best_only``: find the best
+    plan top-down with branch-and-bound (:mod:`highlap_mde.planning.topdown`) instead of
+    the whole graph; ``None`` (the default) does so above :data:`FULL_MAX_PARTS` parts.
+    The graph then holds the best plan's subassemblies and hyperarcs only, and the plans
+    are not counted.
     """
 
     connectivity_only: bool = False
+    best_only: bool | None = None
     weights: Mapping[str, float] | None = None
     k_best: int = 1
     stable_only: bool = False
@@ -119,13 +129,15 @@ class PlanResult:
     nodes: dict[int, NodeResult]
     arcs: list[ArcResult]
     plans: list[TreePlan]
-    plan_count: int
+    plan_count: int | None  # None: not counted (the best-plan search)
     weights: dict[str, float]
     warnings: list[Any] = field(default_factory=list)
     timings: dict[str, float] = field(default_factory=dict)
     contacts: list[Contact] = field(default_factory=list)
     #: when there is no plan: located diagnostics naming the cuts nearest the root that fail, and why
     infeasible: list[Any] = field(default_factory=list)
+    #: what the run did, for the benchmarks: the mode, subassemblies, cuts, sweeps, programmes
+    stats: dict[str, Any] = field(default_factory=dict)
 
     def names(self, mask: int) -> list[str]:
         return [self.components[i].name for i in bits(mask)]
@@ -170,6 +182,10 @@ class _Context:
         self.checker: Any = None
         #: the rejected cuts of each node (by parent mask), for the error of an infeasible model
         self.rejections: dict[int, list[Rejection]] = {}
+        #: what was computed: stability analyses and their linear programmes, sweep tests,
+        #: local depart spaces (computed, and found by the normals of another cut)
+        self.counters: dict[str, int] = {"stability_analyses": 0, "lp_solves": 0, "equilibria": 0,
+                                         "sweep_tests": 0, "lds_computed": 0, "lds_shared": 0}
         self.timings: dict[str, float] = {"contacts": 0.0, "geometry": 0.0, "lds": 0.0, "sweeps": 0.0,
                                           "stability": 0.0, "enumeration": 0.0, "search": 0.0}
         self.hierarchy = self._hierarchy_groups()
@@ -235,6 +251,9 @@ class _Context:
             ds = self._lds_by_normals.get(shape_key)
             if ds is None:
                 ds = self._lds_by_normals[shape_key] = depart_space(N)
+                self.counters["lds_computed"] += 1
+            else:
+                self.counters["lds_shared"] += 1
             self._lds[key] = ds
             self.timings["lds"] += time.perf_counter() - t0
         return ds
@@ -300,6 +319,8 @@ class _Context:
             t0 = time.perf_counter()
             bodies, points, held = self._system(mask)
             res = self._stability[mask] = classify(bodies, points, self.g, held, tuple(self.down))
+            self.counters["stability_analyses"] += 1
+            self.counters["lp_solves"] += res.solves
             self.timings["stability"] += time.perf_counter() - t0
         return res
 
@@ -322,6 +343,7 @@ class _Context:
                     t0 = time.perf_counter()
                     bodies, points, held = self._system(mask)
                     ok = equilibrium(bodies, points, tuple(self.g * down), held).stable
+                    self.counters["equilibria"] += 1
                     self.timings["stability"] += time.perf_counter() - t0
             self._eq[key] = ok
         return ok
@@ -394,6 +416,7 @@ class _Context:
         candidates = self._candidates(ds, passive)
         depart: np.ndarray | None = None
         for d in candidates:
+            self.counters["sweep_tests"] += 1
             if self.checker.sweep_free(moving, other, d):
                 depart = d
                 break
@@ -510,7 +533,18 @@ def run_planner(assembly: Any, options: PlanOptions | None = None) -> PlanResult
             file, line, path)
     if not options.connectivity_only:
         ctx.geometry()
-    progress = options.progress if len(ctx.components) > 12 else None
+    best_only = options.best_only
+    if best_only is None:
+        best_only = len(ctx.components) > FULL_MAX_PARTS and not options.connectivity_only
+    if best_only:
+        if options.connectivity_only:
+            raise PlanningError("the best plan alone is not searched with connectivity only (every plan costs 0); "
+                                "count with the full graph instead")
+        if options.k_best > 1:
+            raise PlanningError(f"the {options.k_best} best plans need the full AND/OR graph; ask for it "
+                                f"(--full) or for the best plan only")
+        return _best_only(ctx, warnings, t_start)
+    progress = options.progress
     t0 = time.perf_counter()
     # the hierarchy is checked in ctx.evaluate, so that a cut it forbids is recorded as such
     enum = enumerate_nodes(ctx.graph, accept=ctx.evaluate, progress=progress)
@@ -537,6 +571,59 @@ def run_planner(assembly: Any, options: PlanOptions | None = None) -> PlanResult
         from highlap_mde.planning.diagnosis import explain_infeasible
 
         infeasible = explain_infeasible(ctx, enum.root, nodes, arcs)
+    stats = {"mode": "full", "subassemblies": len(enum.nodes), "cuts_examined": enum.examined,
+             "hyperarcs": len(arcs), **ctx.counters}
     return PlanResult(ctx.components, ctx.graph, enum, nodes, arcs, plans, count, ctx.weights, warnings,
-                      ctx.timings, ctx.contacts, infeasible)
+                      ctx.timings, ctx.contacts, infeasible, stats)
 
+
+def _best_only(ctx: _Context, warnings: list[Any], t_start: float) -> PlanResult:
+    """The best plan by the top-down search; the graph of its subassemblies and hyperarcs."""
+    from highlap_mde.planning.cutsets import Cut
+    from highlap_mde.planning.search import execution_order
+    from highlap_mde.planning.topdown import TopDown
+
+    if any(w < 0 for w in ctx.weights.values()):
+        raise PlanningError("the best-plan search needs non-negative cost weights; plan the full graph instead")
+    t0 = time.perf_counter()
+    search = TopDown(ctx, _model_order, progress=ctx.options.progress)
+    found = search.plan()
+    root = ctx.graph.full
+    enum = Enumeration(root=root, nodes=[root])
+    plans: list[TreePlan] = []
+    arcs: list[ArcResult] = []
+    if found is not None:
+        cost, chosen = found
+        by_parent = {a.parent: a for a in chosen}
+        queue = [root]
+        head = 0
+        while head < len(queue):  # the plan's nodes from the root, each cut's halves in cut order
+            m = queue[head]
+            head += 1
+            arc = by_parent.get(m)
+            if arc is None:
+                enum.cuts[m] = []
+                continue
+            first, second = sorted((arc.active, arc.passive), key=lambda x: x & -x)
+            enum.cuts[m] = [Cut(m, first, second, arc)]
+            queue += [first, second]
+        enum.nodes = queue
+        arcs = [c.payload for m in queue for c in enum.cuts[m]]
+        plans = [TreePlan(cost, execution_order(by_parent, root))]
+    enum.examined = search.stats.cuts_listed
+    nodes = {m: NodeResult(m, ctx.stability(m), ctx.node_cost(m)) for m in enum.nodes}
+    ctx.timings["search"] = time.perf_counter() - t0 - ctx.timings["lds"] - ctx.timings["sweeps"] \
+        - ctx.timings["stability"]
+    ctx.timings["total"] = time.perf_counter() - t_start
+    st = search.stats
+    stats = {"mode": "best-only", "subassemblies": st.expanded, "cuts_examined": st.cuts_listed,
+             "cuts_evaluated": st.cuts_evaluated, "cuts_pruned": st.cuts_pruned, "exact": True,
+             "optimality_gap": 0.0, "plans_counted": False, **ctx.counters}
+    infeasible: list[Any] = []
+    if not plans:
+        from highlap_mde.planning.diagnosis import explain_infeasible
+
+        reached = {m: NodeResult(m, None, 0.0) for m in search.reached()}
+        infeasible = explain_infeasible(ctx, root, reached, search.feasible_arcs())
+    return PlanResult(ctx.components, ctx.graph, enum, nodes, arcs, plans, None, ctx.weights, warnings,
+                      ctx.timings, ctx.contacts, infeasible, stats)
