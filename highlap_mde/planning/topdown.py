@@ -152,20 +152,24 @@ class TopDown:
 
     # ------------------------------------------------------------------ cuts
     def cuts(self, mask: int) -> list[tuple[float, int, int, int]]:
-        """(arc lower bound, -order, first half, second half) of the allowed cuts, by bound."""
+        """(lower bound, cut number, first half, second half) of the allowed cuts of ``mask``,
+        by bound (``arc_lb + h(a) + h(b)`` as known when first listed; bounds only grow),
+        then by the largest tie key the cut can have (the order the full search prefers)."""
         out = self._cuts.get(mask)
         if out is None:
             ctx = self.ctx
+            fixed = ctx.fixed
             found = connected_cuts(ctx.graph, mask)
             self.stats.cuts_listed += len(found)
-            out = []
+            ranked = []
             for k, (a, b) in enumerate(found):
                 if ctx.hierarchy and not (ctx.allowed(a) and ctx.allowed(b)):
                     continue
                 lb = self.arc_lb(mask, a, b)
                 if math.isfinite(lb):
-                    out.append((lb, k, a, b))
-            out.sort(key=lambda c: (c[0], -max(c[2].bit_length(), c[3].bit_length()), c[1]))
+                    ranked.append((lb + self.h(a) + self.h(b), -_tie_bound(a, b, fixed), k, a, b))
+            ranked.sort()
+            out = [(bound, k, a, b) for bound, _, k, a, b in ranked]
             self._cuts[mask] = out
             self.stats.expanded += 1
             self._tick()
@@ -207,15 +211,14 @@ class TopDown:
         limit = budget - nc
         best = math.inf
         floor = math.inf  # the least cost any cut not solved could have
-        for lb, _, a, b in self.cuts(mask):
+        for listed, _, a, b in self.cuts(mask):
             cap = min(best - TIE, limit + SLACK)
-            if lb + self.h(a) + self.h(b) > cap:
-                # cuts come by their arc bound, not by the whole bound: keep looking while an
-                # arc bound alone leaves room
-                if lb > cap:
-                    floor = min(floor, lb)  # and every later cut has at least this bound
-                    break
-                floor = min(floor, lb + self.h(a) + self.h(b))
+            if listed > cap:
+                floor = min(floor, listed)  # and every later cut has at least this bound
+                break
+            bound = self.arc_lb(mask, a, b) + self.h(a) + self.h(b)
+            if bound > cap:
+                floor = min(floor, bound)
                 self.stats.cuts_pruned += 1
                 continue
             arc = self.arc(mask, a, b)
@@ -254,12 +257,12 @@ class TopDown:
         target = self._arc_part[mask]
         fixed = self.ctx.fixed
         heap: list[tuple[float, int, int, int, bool]] = []
-        for lb, k, a, b in self.cuts(mask):
-            if lb + self.h(a) + self.h(b) > target + SLACK:
+        for listed, k, a, b in self.cuts(mask):
+            if listed > target + SLACK:
+                break
+            if self.arc_lb(mask, a, b) + self.h(a) + self.h(b) > target + SLACK:
                 continue
-            # before evaluation the active half is known only when one half holds the fixed part
-            key = b.bit_length() if fixed & a else a.bit_length() if fixed & b else max(a.bit_length(), b.bit_length())
-            heapq.heappush(heap, (-float(key), k, a, b, False))
+            heapq.heappush(heap, (-float(_tie_bound(a, b, fixed)), k, a, b, False))
         while heap:
             neg, k, a, b, evaluated = heapq.heappop(heap)
             arc = self.arc(mask, a, b)
@@ -310,6 +313,16 @@ class TopDown:
             todo += [arc.passive, arc.active]
         self.stats.seconds = time.perf_counter() - self._t0
         return value, arcs
+
+
+def _tie_bound(a: int, b: int, fixed: int) -> int:
+    """The largest tie key (:func:`~highlap_mde.planning.planner._model_order`) a cut can have
+    before it is evaluated: the active half is known only when one half holds the fixed part."""
+    if fixed & a:
+        return b.bit_length()
+    if fixed & b:
+        return a.bit_length()
+    return max(a.bit_length(), b.bit_length())
 
 
 def _key(value: Any) -> float:
