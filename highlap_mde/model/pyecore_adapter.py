@@ -6,7 +6,9 @@ pyecore (0.15) has no public API for two things EMF interchange depends on:
   ``EObject._internal_id``, and the canonical serializer (:mod:`.resource`) must read
   the ids a user's file had and give new ones to new elements;
 * the href of a cross-document proxy that does not resolve (``EProxy._proxy_path``),
-  which a diagnostic names and an unresolved reference is saved back as.
+  which a diagnostic names and an unresolved reference is saved back as;
+* a feature's value without the empty holder that ``getattr`` creates for a feature
+  never read (the streaming writer reads every feature of every element once).
 
 This module is the only one in the package that touches pyecore's private
 attributes, so that a pyecore release that renames them breaks here, visibly, and
@@ -20,7 +22,7 @@ from typing import Any
 
 from pyecore.ecore import EProxy
 
-__all__ = ["xmi_id", "set_xmi_id", "proxy_href", "real"]
+__all__ = ["xmi_id", "set_xmi_id", "proxy_href", "real", "feature_value"]
 
 
 def xmi_id(obj: Any) -> str | None:
@@ -49,3 +51,13 @@ def real(obj: Any) -> Any:
     if isinstance(obj, EProxy):
         return obj.force_resolve()
     return obj
+
+
+def feature_value(obj: Any, name: str, many: bool) -> Any:
+    """What ``obj.eGet(name)`` returns, read from the element's value holder (pyecore keeps
+    one per feature in the instance ``__dict__``, created on first access): ``()`` for a
+    many-valued feature never accessed, ``None`` for a single one."""
+    holder = obj.__dict__.get(name)
+    if holder is None:
+        return () if many else None
+    return holder if many else holder._get()

@@ -39,7 +39,7 @@ from pyecore.resources.xmi import XMIResource
 
 from highlap_mde.errors import Diagnostic, ModelError, ValidationError
 from highlap_mde.model.metamodel import Metamodel, ecore_file, metamodel
-from highlap_mde.model.pyecore_adapter import proxy_href, real, set_xmi_id, xmi_id
+from highlap_mde.model.pyecore_adapter import feature_value, proxy_href, real, set_xmi_id, xmi_id
 
 __all__ = [
     "ModelSet",
@@ -304,8 +304,38 @@ def _unresolved(root: EObject) -> Iterator[tuple[EObject, str, str]]:
 
 
 def _all(root: EObject) -> Iterator[EObject]:
+    """``root`` and everything it contains, in the order of pyecore's ``eAllContents``
+    (each element's children, then theirs), with the containment features looked up
+    once per class."""
     yield root
-    yield from root.eAllContents()
+    yield from _contents_below(root)
+
+
+_CONTAINMENTS: dict[int, tuple[Any, list[tuple[str, bool]]]] = {}
+
+
+def _children(obj: EObject) -> list[EObject]:
+    eclass = obj.eClass
+    hit = _CONTAINMENTS.get(id(eclass))
+    if hit is None or hit[0] is not eclass:
+        # eAllReferences is a set: its order is the one eContents walks
+        hit = _CONTAINMENTS[id(eclass)] = (eclass, [(f.name, bool(f.many)) for f in eclass.eAllReferences()
+                                                    if f.containment and not f.derived])
+    out: list[EObject] = []
+    for name, many in hit[1]:
+        value = getattr(obj, name)
+        if many:
+            out.extend(x for x in value if x)
+        elif value:
+            out.append(value)
+    return out
+
+
+def _contents_below(obj: EObject) -> Iterator[EObject]:
+    contents = _children(obj)
+    yield from contents
+    for x in contents:
+        yield from _contents_below(x)
 
 
 # --------------------------------------------------------------------------- writing
@@ -318,16 +348,26 @@ def _key_of(obj: EObject) -> str | None:
         fp, fq = obj.featureP, obj.featureQ
         if fp is not None and fq is not None and obj.type is not None:
             return f"{_qualified(fp)}-{obj.type.name}-{_qualified(fq)}"
-    for attr in _ID_ATTRS:
-        feat = obj.eClass.findEStructuralFeature(attr)
-        if feat is not None and not feat.many:
-            value = obj.eGet(feat)
-            if value:
-                return str(value)
-    feat = obj.eClass.findEStructuralFeature("number")
-    if feat is not None:
-        return f"{obj.eClass.name.lower()}{obj.eGet(feat)}"
+    names, numbered = _key_features(obj.eClass)
+    for attr in names:
+        value = getattr(obj, attr)
+        if value:
+            return str(value)
+    if numbered:
+        return f"{obj.eClass.name.lower()}{obj.number}"
     return None
+
+
+_KEY_FEATURES: dict[int, tuple[Any, tuple[list[str], bool]]] = {}
+
+
+def _key_features(eclass: Any) -> tuple[list[str], bool]:
+    """(the single-valued name-like attributes of a class, whether it has a ``number``)."""
+    hit = _KEY_FEATURES.get(id(eclass))
+    if hit is None or hit[0] is not eclass:
+        names = [a for a in _ID_ATTRS if (f := eclass.findEStructuralFeature(a)) is not None and not f.many]
+        hit = _KEY_FEATURES[id(eclass)] = (eclass, (names, eclass.findEStructuralFeature("number") is not None))
+    return hit[1]
 
 
 def _qualified(obj: EObject) -> str:
@@ -420,8 +460,10 @@ def _format(etype: Any, value: Any) -> str:
     return str(value)
 
 
-def _ref_string(obj: EObject, target: EObject, here: Path) -> tuple[str, bool]:
-    """(reference text, is cross-document) for a reference from ``obj`` to ``target``."""
+def _ref_string(obj: EObject, target: EObject, here: Path,
+                rel_cache: dict[int, tuple[Any, str]] | None = None) -> tuple[str, bool]:
+    """(reference text, is cross-document) for a reference from ``obj`` to ``target``;
+    ``rel_cache`` keeps the relative path of each other document for one write."""
     if isinstance(target, EProxy):
         if not target.resolved:
             return proxy_href(target), True
@@ -434,13 +476,198 @@ def _ref_string(obj: EObject, target: EObject, here: Path) -> tuple[str, bool]:
                          f"(root {target.eRoot().eClass.name}) that has no file yet; save that model first")
     if other is None or other is own or (own is None and target.eRoot() is obj.eRoot()):
         return frag, False
-    other_path = Path(other.uri.plain).resolve()
-    rel = os.path.relpath(other_path, here.parent).replace(os.sep, "/")
-    return f"{rel}#{frag}", True
+    hit = rel_cache.get(id(other)) if rel_cache is not None else None
+    if hit is None or hit[0] is not other:
+        other_path = Path(other.uri.plain).resolve()
+        hit = (other, os.path.relpath(other_path, here.parent).replace(os.sep, "/"))
+        if rel_cache is not None:
+            rel_cache[id(other)] = hit
+    return f"{hit[1]}#{frag}", True
 
 
 def serialize(root: EObject, target: Path) -> bytes:
     """The canonical XMI bytes of ``root`` as it would be saved at ``target``."""
+    out = io.BytesIO()
+    write_stream(root, target, out)
+    return out.getvalue()
+
+
+class _Feature:
+    """What the writer needs of one structural feature, looked up once per class."""
+
+    __slots__ = ("feat", "name", "many", "kind", "etype", "enum", "default", "skip_first_literal", "first")
+
+    def __init__(self, feat: Any) -> None:
+        self.feat = feat
+        self.name = feat.name
+        self.many = bool(feat.many)
+        is_ref = hasattr(feat, "containment")
+        self.kind = "attr" if not is_ref else "contain" if feat.containment else "ref"
+        self.etype = feat.eType
+        self.enum = isinstance(feat.eType, EEnum)
+        self.default = feat.get_default_value() if self.kind == "attr" and not self.many else None
+        # EMF's implicit default of an enum is its first literal
+        self.skip_first_literal = bool(self.enum and feat.defaultValueLiteral is None and feat.lowerBound == 0)
+        self.first = feat.eType.eLiterals[0] if self.enum and feat.eType.eLiterals else None
+
+
+_FEATURES: dict[int, tuple[Any, list[_Feature]]] = {}
+
+
+def _features_of(eclass: Any) -> list[_Feature]:
+    hit = _FEATURES.get(id(eclass))
+    if hit is None or hit[0] is not eclass:
+        hit = _FEATURES[id(eclass)] = (eclass, [_Feature(f) for f in eclass.eAllStructuralFeatures()
+                                                if not (f.derived or f.transient)])
+    return hit[1]
+
+
+_SPACE = re.compile(r"\s")
+_INVALID_XML = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ud800-\udfff\ufffe\uffff]")
+_ATTR_ESCAPES = {"&": "&amp;", "<": "&lt;", ">": "&gt;", '"': "&quot;", "\n": "&#10;", "\r": "&#13;", "\t": "&#9;"}
+_ATTR_SPECIAL = re.compile('[&<>"\n\r\t]')
+_TEXT_SPECIAL = re.compile("[&<>\r]")
+
+
+def _checked(text: str) -> str:
+    if _INVALID_XML.search(text):
+        raise ValueError("All strings must be XML compatible: Unicode or ASCII, no NULL bytes or control characters")
+    return text
+
+
+def _attr(text: str) -> str:
+    text = _checked(text)
+    return _ATTR_SPECIAL.sub(lambda m: _ATTR_ESCAPES[m.group(0)], text) if _ATTR_SPECIAL.search(text) else text
+
+
+def _text(text: str) -> str:
+    text = _checked(text)
+    return _TEXT_SPECIAL.sub(lambda m: _ATTR_ESCAPES[m.group(0)], text) if _TEXT_SPECIAL.search(text) else text
+
+
+def _values(obj: EObject, f: _Feature) -> Any:
+    """The value of a feature as ``obj.eGet`` gives it, without creating an empty holder."""
+    return feature_value(obj, f.name, f.many)
+
+
+def write_stream(root: EObject, target: Path, out: Any) -> None:
+    """Write the canonical XMI of ``root`` (as saved at ``target``) to the binary stream
+    ``out``, element by element: no document tree is built. The bytes are those of
+    :func:`serialize_tree` (lxml's pretty print: two spaces per level, empty elements closed
+    in place, attributes escaped as libxml2 does)."""
+    _assign_ids(root)
+    root_pkg = root.eClass.ePackage
+    used_packages: dict[str, Any] = {root_pkg.nsPrefix: root_pkg}
+    ns_prefix = {XMI_NS: "xmi", XSI_NS: "xsi"}
+
+    def qn(obj: EObject) -> str:
+        pkg = obj.eClass.ePackage
+        used_packages[pkg.nsPrefix] = pkg
+        return f"{pkg.nsPrefix}:{obj.eClass.name}"
+
+    chunks: list[str] = []
+    emit = chunks.append
+    rel_cache: dict[int, tuple[Any, str]] = {}
+
+    def element(obj: EObject, tag: str, declared: Any, indent: str) -> None:
+        attrs: list[str] = []
+        if declared is not None and not same_class(obj.eClass, declared):
+            attrs.append(f' xsi:type="{_attr(qn(obj))}"')
+        own_id = xmi_id(obj)
+        if own_id:
+            attrs.append(f' xmi:id="{_attr(own_id)}"')
+        children: list[tuple[str, Any]] = []  # ("text", (tag, text)) | ("obj", (child, tag, type)) | ("href", (tag, type, href))
+        for f in _features_of(obj.eClass):
+            value = _values(obj, f)
+            if f.kind == "attr":
+                if f.many:
+                    items = [_format(f.etype, v) for v in value]
+                    if not items:
+                        continue
+                    if any(not t or _SPACE.search(t) for t in items):
+                        children += [("text", (f.name, t)) for t in items]
+                    else:
+                        attrs.append(f' {f.name}="{_attr(" ".join(items))}"')
+                    continue
+                if value is None or not obj.eIsSet(f.feat):
+                    continue
+                if not f.enum and value == f.default:
+                    continue
+                if f.skip_first_literal and value is f.first:
+                    continue
+                attrs.append(f' {f.name}="{_attr(_format(f.etype, value))}"')
+            elif f.kind == "contain":
+                for child in (list(value) if f.many else [value] if value is not None else []):
+                    children.append(("obj", (child, f.name, f.etype)))
+            else:
+                targets = list(value) if f.many else ([value] if value is not None else [])
+                refs = [(t, *_ref_string(obj, t, target, rel_cache)) for t in targets]
+                if any(cross for _, _, cross in refs):
+                    # As EMF writes it: once one target is in another document, every
+                    # target is a child element (local ones as href="#id"), so that the
+                    # order of the list survives (an IDREFS attribute is read after them).
+                    for t, text, cross in refs:
+                        element_ = real(t) if isinstance(t, EProxy) and t.resolved else t
+                        xtype = qn(element_) if not isinstance(element_, EProxy) \
+                            and not same_class(element_.eClass, f.etype) else None
+                        children.append(("href", (f.name, xtype, text if cross else f"#{text}")))
+                elif refs:
+                    attrs.append(f' {f.name}="{_attr(" ".join(text for _, text, _ in refs))}"')
+        if tag is None:  # the root: its attributes follow the namespace declarations
+            root_attrs.extend(attrs)
+        else:
+            emit(f"{indent}<{tag}{''.join(attrs)}")
+            if not children:
+                emit("/>\n")
+                return
+            emit(">\n")
+        inner = indent + "  " if tag is not None else "  "
+        for kind, item in children:
+            if kind == "obj":
+                element(item[0], item[1], item[2], inner)
+            elif kind == "text":
+                emit(f"{inner}<{item[0]}>{_text(item[1])}</{item[0]}>\n")
+            else:
+                xtype = f' xsi:type="{_attr(item[1])}"' if item[1] is not None else ""
+                emit(f'{inner}<{item[0]}{xtype} href="{_attr(item[2])}"/>\n')
+        if tag is not None:
+            emit(f"{indent}</{tag}>\n")
+
+    root_attrs: list[str] = []
+    element(root, None, None, "")  # type: ignore[arg-type]
+    nsmap = {"xmi": XMI_NS, "xsi": XSI_NS}
+    for prefix, pkg in used_packages.items():
+        nsmap[prefix] = pkg.nsURI
+    locations = []
+    for pkg in used_packages.values():
+        ecore = ecore_file(pkg.name).resolve()
+        rel = os.path.relpath(ecore, target.parent).replace(os.sep, "/")
+        locations.append(f"{pkg.nsURI} {rel}")
+    del ns_prefix
+    tag = f"{root_pkg.nsPrefix}:{root.eClass.name}"
+    head = (f"<?xml version='1.0' encoding='UTF-8'?>\n<{tag}"
+            + "".join(f' xmlns:{p}="{_attr(u)}"' for p, u in nsmap.items())
+            + ' xmi:version="2.0"' + f' xsi:schemaLocation="{_attr(" ".join(locations))}"' + "".join(root_attrs))
+    write = out.write
+    if not chunks:
+        write((head + "/>\n").encode("utf-8"))
+        return
+    write((head + ">\n").encode("utf-8"))
+    batch: list[str] = []
+    size = 0
+    for c in chunks:
+        batch.append(c)
+        size += len(c)
+        if size > 1 << 20:
+            write("".join(batch).encode("utf-8"))
+            batch, size = [], 0
+    batch.append(f"</{tag}>\n")
+    write("".join(batch).encode("utf-8"))
+
+
+def serialize_tree(root: EObject, target: Path) -> bytes:
+    """The canonical XMI bytes of ``root`` as it would be saved at ``target``, through an
+    lxml tree of the whole model (the reference :func:`serialize` is tested against)."""
     _assign_ids(root)
     mm = metamodel()
     root_pkg = root.eClass.ePackage
