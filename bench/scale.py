@@ -9,7 +9,13 @@ stages and reports, per stage, wall seconds and the peak resident memory of that
 * ``plan``: the planner and the ``andor`` model in memory;
 * ``write``: the AND/OR XMI saved (bytes written);
 * ``classify``: a fresh process state loads the saved XMI and classifies the best plan;
-* ``decompose``: the tasks decomposed into skill primitives.
+* ``decompose``: the tasks decomposed into skill primitives;
+* ``write_tree`` and ``classify_whole``: the same XMI written through a whole lxml tree,
+  and loaded with every element built before classifying (the writer and reader the
+  planner's output had before), for comparison in the same run.
+
+``seconds`` is plan + write + classify + decompose; ``seconds_old_io`` the same with
+the old writer and reader.
 
 Plus the counts: parts, nodes, hyperarcs (or the expanded fraction), sweeps and stability
 programmes run, cache hits, the best plan's cost and the plan count. Modes:
@@ -70,7 +76,7 @@ def _peak_mib() -> float:
     return round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1)
 
 
-def worker(family: str, n: int, mode: str, folder: Path) -> dict[str, Any]:
+def worker(family: str, n: int, mode: str, folder: Path, old_paths: bool = True) -> dict[str, Any]:
     """One record, in this process (the parent runs it in a fresh one)."""
     t_import = time.perf_counter()
     from highlap_mde.model.resource import ModelSet
@@ -105,6 +111,10 @@ def worker(family: str, n: int, mode: str, folder: Path) -> dict[str, Any]:
     target = folder / f"{model.name.split('.')[0]}.andor.xmi"
     stage("write", lambda: models.save(graph, target))
     rec["xmi_bytes"] = target.stat().st_size
+    if old_paths:
+        from highlap_mde.model.resource import serialize_tree
+
+        stage("write_tree", lambda: serialize_tree(graph, target))  # the old writer, for comparison
 
     def load_and_classify() -> Any:
         from highlap_mde.transform.classify import classify
@@ -115,6 +125,13 @@ def worker(family: str, n: int, mode: str, folder: Path) -> dict[str, Any]:
         return classify(g)
 
     program = stage("classify", load_and_classify)
+    if old_paths:
+        def whole_and_classify() -> Any:  # the old reader: every element of the file built
+            from highlap_mde.transform.classify import classify
+
+            return classify(ModelSet().load(target))
+
+        stage("classify_whole", whole_and_classify)
 
     def decompose() -> Any:
         from highlap_mde.model.resource import ModelSet as MS
@@ -125,7 +142,11 @@ def worker(family: str, n: int, mode: str, folder: Path) -> dict[str, Any]:
 
     stage("decompose", decompose)
     rec["tasks"] = len(program.tasks)
-    rec["seconds"] = round(sum(s["seconds"] for s in stages.values()), 4)
+    main_stages = ("plan", "write", "classify", "decompose")
+    rec["seconds"] = round(sum(stages[k]["seconds"] for k in main_stages), 4)
+    if old_paths:
+        rec["seconds_old_io"] = round(stages["plan"]["seconds"] + stages["write_tree"]["seconds"]
+                                      + stages["classify_whole"]["seconds"] + stages["decompose"]["seconds"], 4)
     rec["peak_mib"] = max(s["peak_mib"] for s in stages.values())
     rec["import_seconds"] = round(imports, 4)
     rec["finished"] = True

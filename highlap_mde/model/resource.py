@@ -22,12 +22,13 @@ Every loaded element remembers the line where its XMI element starts
 
 from __future__ import annotations
 
+import copy
 import io
 import math
 import os
 import re
 import tempfile
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
@@ -70,16 +71,22 @@ class ModelSet:
         self.rset = self.mm.register(ResourceSet())
         self.rset.resource_factory["xmi"] = ModelResource
 
-    def load(self, path: str | os.PathLike[str], expected: str | None = None) -> Any:
+    def load(self, path: str | os.PathLike[str], expected: str | None = None,
+             prune: Callable[[Any], bool] | None = None) -> Any:
         """Load the model in ``path`` and return its root element.
 
         ``expected`` is the qualified root class (``"assembly.Assembly"``).
         Structural problems raise :class:`ValidationError` with located
         diagnostics; a file that is not well-formed XML raises one naming the line.
+        ``prune(tree)`` may remove elements the caller does not need from the parsed
+        lxml tree before anything is checked or built (it returns whether it removed
+        any); the model is then partial (:func:`is_partial`) and :meth:`save` never
+        writes it over a file. Lines stay those of the file.
         """
         file = Path(path)
         shown = str(path)
         tree = _parse_xml(file, shown)
+        partial = bool(prune(tree)) if prune is not None else False
         from highlap_mde.model.structure import check_structure
 
         diagnostics = check_structure(tree, shown, self.mm, expected)
@@ -92,11 +99,20 @@ class ModelSet:
         if existing is not None and existing.contents:
             return existing.contents[0]
         try:
-            resource = self.rset.get_resource(uri)
+            if partial:
+                resource = self.rset.create_resource(_TreeURI(uri.plain, tree))
+                try:
+                    resource.load()
+                except Exception:
+                    self.rset.remove_resource(resource)
+                    raise
+            else:
+                resource = self.rset.get_resource(uri)
         except Exception as exc:  # pyecore raises bare exceptions: locate and wrap them
             raise ModelError(f"cannot load the model: {exc}", shown) from exc
         root = resource.contents[0]
         if isinstance(resource, ModelResource):
+            resource.partial = partial
             resource.shown_file = shown
             resource.element_lines = _element_lines(root, tree.getroot())
         unresolved = list(_unresolved(root))
@@ -114,6 +130,16 @@ class ModelSet:
         target = Path(path).resolve()
         resource = root.eResource
         uri = URI(str(target))
+        if is_partial(root):
+            # loaded with elements left out: the file it came from holds the whole model
+            source = Path(resource.uri.plain).resolve()
+            if source != target:
+                whole = ModelSet(self.mm)
+                whole.save(whole.load(source), target)
+                # references saved later (a task's trace link) go to the copy, as for a whole model
+                self.rset.resources.setdefault(resource.uri.normalize(), resource)
+                resource.uri = uri
+            return target
         if resource is None:
             resource = self.rset.create_resource(uri)
             resource.append(root)
@@ -161,6 +187,31 @@ class ModelResource(XMIResource):
         super().__init__(uri, **kwargs)
         self.shown_file: str | None = None
         self.element_lines: dict[int, int] | None = None
+        #: loaded with elements left out (:meth:`ModelSet.load` with ``prune``)
+        self.partial = False
+
+
+class _TreeURI(_ModelURI):
+    """A file URI whose input stream is an already parsed (and pruned) lxml tree, without
+    the comments, processing instructions and ``xmi:Extension`` elements (as :class:`_ModelURI`)."""
+
+    def __init__(self, plain: str, tree: Any) -> None:
+        super().__init__(plain)
+        self._tree = tree
+
+    def create_instream(self) -> Any:
+        root = copy.deepcopy(self._tree.getroot())
+        for node in list(root.iter(etree.Comment, etree.ProcessingInstruction, f"{{{XMI_NS}}}Extension")):
+            parent = node.getparent()
+            if parent is not None:
+                parent.remove(node)
+        self._stream = io.BytesIO(etree.tostring(root))
+        return self._stream
+
+
+def is_partial(root: Any) -> bool:
+    """Whether ``root`` was loaded with elements left out (:meth:`ModelSet.load` ``prune``)."""
+    return bool(getattr(getattr(root, "eResource", None), "partial", False))
 
 
 def load(path: str | os.PathLike[str], expected: str | None = None) -> Any:
