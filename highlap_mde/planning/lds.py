@@ -38,7 +38,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import linprog, nnls
 
 __all__ = ["DepartSpace", "depart_space", "unique_directions", "KINDS", "TOL"]
 
@@ -124,10 +123,14 @@ def _implicit_equalities(N: np.ndarray) -> np.ndarray:
         if np.any(N @ -N[i] > 1 - 1e-9):
             eq[i] = True
             continue
+        from scipy.optimize import nnls  # imported when needed: scipy.optimize takes a second to import
+
         x, _ = nnls(N.T, -N[i])
         if np.linalg.norm(N.T @ x + N[i]) < 1e-9:  # recomputed: nnls' own residual is not trusted
             eq[i] = True
             continue
+        from scipy.optimize import linprog
+
         res = linprog(np.zeros(m), A_eq=N.T, b_eq=-N[i], bounds=[(0, None)] * m, method="highs")
         eq[i] = res.status == 0
     return eq
@@ -164,6 +167,8 @@ def _central(N: np.ndarray, eq: np.ndarray, dimension: int) -> np.ndarray:
     b_ub = np.zeros(len(strict))
     A_eq = np.hstack([N[eq], np.zeros((int(eq.sum()), 1))]) if eq.any() else None
     b_eq = np.zeros(int(eq.sum())) if eq.any() else None
+    from scipy.optimize import linprog
+
     res = linprog(c, A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=b_eq,
                   bounds=[(-1, 1)] * 3 + [(0, 2)], method="highs")
     d = res.x[:3] if res.status == 0 else strict.sum(axis=0)

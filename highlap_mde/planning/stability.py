@@ -41,8 +41,6 @@ from typing import Any, cast
 
 import highspy
 import numpy as np
-import scipy.sparse as sparse
-from scipy.optimize import linprog
 
 from highlap_mde.geometry.polygon import perpendicular_basis
 
@@ -152,6 +150,16 @@ def _quiet_highs() -> highspy.Highs:
     return h
 
 
+def _csc(A: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The compressed-column form of a dense matrix (column starts, row indices, values;
+    the non-zeros column by column, rows ascending), as ``scipy.sparse.csc_matrix`` makes
+    it, without importing scipy."""
+    cols, rows = np.nonzero(A.T)
+    start = np.zeros(A.shape[1] + 1, np.int32)
+    np.cumsum(np.bincount(cols, minlength=A.shape[1]), out=start[1:])
+    return start, rows.astype(np.int32), np.ascontiguousarray(A[rows, cols], dtype=float)
+
+
 class _DirectLP:
     """A HiGHS model kept across solves: only the equality right-hand sides change.
 
@@ -160,7 +168,7 @@ class _DirectLP:
 
     def __init__(self, cost: np.ndarray, A: np.ndarray, row_lo: np.ndarray, row_hi: np.ndarray,
                  col_lo: np.ndarray, col_hi: np.ndarray) -> None:
-        M = sparse.csc_matrix(A)
+        start, index, value = _csc(A)
         lp = highspy.HighsLp()
         lp.num_col_, lp.num_row_ = A.shape[1], A.shape[0]
         lp.a_matrix_.num_col_, lp.a_matrix_.num_row_ = A.shape[1], A.shape[0]
@@ -170,9 +178,9 @@ class _DirectLP:
         lp.col_upper_ = col_hi
         lp.row_lower_ = row_lo
         lp.row_upper_ = row_hi
-        lp.a_matrix_.start_ = M.indptr
-        lp.a_matrix_.index_ = M.indices
-        lp.a_matrix_.value_ = M.data
+        lp.a_matrix_.start_ = start
+        lp.a_matrix_.index_ = index
+        lp.a_matrix_.value_ = value
         self.highs = _quiet_highs()
         self.highs.setOptionValue("presolve", "off")  # keep the basis between right-hand sides
         self.highs.passModel(lp)
@@ -303,6 +311,8 @@ class _Programme:
             c[-1] = 1.0
             A_eq = np.hstack([self.A, np.zeros((m, 1))])
             bounds = [(0, None) if p else (None, None) for p in self.pushing] + [(0, None)]
+            from scipy.optimize import linprog  # the reference path only: imported when used
+
             res = linprog(c, A_ub=self.U if len(self.U) else None,
                           b_ub=np.zeros(len(self.U)) if len(self.U) else None,
                           A_eq=A_eq, b_eq=b, bounds=bounds, method="highs")
@@ -364,6 +374,8 @@ class _Programme:
             cost = np.concatenate([np.zeros(nvar), np.ones(2 * m)])
             A_eq = np.hstack([self.A, np.eye(m), -np.eye(m)])
             bounds = [(0, None) if p else (None, None) for p in self.pushing] + [(0, None)] * (2 * m)
+            from scipy.optimize import linprog
+
             res = linprog(cost, A_eq=A_eq, b_eq=b, bounds=bounds, method="highs")
             if res.status != 0:
                 return None, math.inf
