@@ -138,3 +138,21 @@ def test_solve_count_belongs_to_the_call():
     assert first.solves == second.solves > 0
     assert exhaustive.solves == len(DIRECTIONS)  # one min-max programme per direction, no certificates
     assert first.solves < exhaustive.solves  # the cone shortcuts save programmes
+
+
+def test_compressed_columns_are_scipys() -> None:
+    """The kept HiGHS models get the arrays ``scipy.sparse.csc_matrix`` makes."""
+    import numpy as np
+    import scipy.sparse as sp
+
+    from highlap_mde.planning.stability import _csc
+
+    rng = np.random.default_rng(1)
+    for _ in range(30):
+        A = rng.normal(size=(int(rng.integers(1, 30)), int(rng.integers(1, 40))))
+        A[rng.random(A.shape) < 0.7] = 0.0
+        M = sp.csc_matrix(A)
+        start, index, value = _csc(A)
+        assert np.array_equal(M.indptr, start) and np.array_equal(M.indices, index) and np.array_equal(M.data, value)
+    start, index, value = _csc(np.zeros((3, 4)))
+    assert list(start) == [0] * 5 and len(index) == len(value) == 0
