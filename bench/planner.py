@@ -5,9 +5,12 @@ the size where one enumeration takes about ``--limit`` seconds, both in the same
 run: the top-down csg-cmp-pair enumeration (:func:`connected_cuts`) and a baseline
 that tries every bipartition of every node. Connectivity only (no geometry, no
 stability). Prints nodes, hyperarcs, plans, seconds, the ratio and the time per
-hyperarc; ``--json`` prints one JSON list of records instead.
+hyperarc; ``--json`` prints one JSON list of records instead. On a shared machine a
+single timing is at the mercy of the other processes: an enumeration that takes under
+a second is timed ``--repeat`` times and the fastest run kept (the baseline twice when
+that is short), so that the ratio compares undisturbed runs.
 
-    python bench/planner.py [--json] [--limit 10] [--out bench/planner.json]
+    python bench/planner.py [--json] [--limit 10] [--repeat 5] [--out bench/planner.json]
 """
 
 from __future__ import annotations
@@ -39,12 +42,16 @@ def shape(name: str, n: int) -> LiaisonGraph:
     raise ValueError(name)
 
 
-def run_one(graph: LiaisonGraph, cuts) -> tuple[int, int, int, float]:
-    t0 = time.perf_counter()
-    e = enumerate_nodes(graph, cuts=cuts)
-    seconds = time.perf_counter() - t0
+def run_one(graph: LiaisonGraph, cuts, repeat: int = 1) -> tuple[int, int, int, float]:
+    """(nodes, hyperarcs, plans, seconds): the fastest of ``repeat`` enumerations (on a
+    shared machine the minimum is the run least disturbed by other processes)."""
+    best = float("inf")
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        e = enumerate_nodes(graph, cuts=cuts)
+        best = min(best, time.perf_counter() - t0)
     arcs = [Arc(c.parent, c.first, c.second) for cs in e.cuts.values() for c in cs]
-    return len(e.nodes), len(arcs), count_plans(arcs, e.root), seconds
+    return len(e.nodes), len(arcs), count_plans(arcs, e.root), best
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -52,6 +59,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", action="store_true", help="print one JSON list of records")
     parser.add_argument("--limit", type=float, default=10.0, help="stop a shape when one run exceeds this (s)")
     parser.add_argument("--out", default=str(Path(__file__).with_name("planner.json")), help="JSON file written")
+    parser.add_argument("--repeat", type=int, default=5,
+                        help="time each enumeration under a second this many times and keep the fastest (default 5)")
     args = parser.parse_args(argv)
     records = []
     steps = {"chain": 4, "cycle": 4, "star": 1, "grid": 2, "complete": 1}
@@ -61,9 +70,11 @@ def main(argv: list[str] | None = None) -> int:
         while True:
             g = shape(name, n)
             nodes, arcs, plans, seconds = run_one(g, connected_cuts)
+            if seconds < 1.0 and args.repeat > 1:  # short runs: the fastest of several
+                nodes, arcs, plans, seconds = run_one(g, connected_cuts, args.repeat)
             baseline = None
             if baseline_on or (name == "star" and g.n <= 16):
-                _, barcs, _, baseline = run_one(g, brute_force_cuts)
+                _, barcs, _, baseline = run_one(g, brute_force_cuts, 1 if seconds * 50 > 20 else 2)
                 assert barcs == arcs, (name, n, barcs, arcs)
                 if baseline > args.limit:
                     baseline_on = False

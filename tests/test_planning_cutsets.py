@@ -145,3 +145,22 @@ def test_deep_growth_needs_no_recursion_limit():
     cuts = connected_cuts(chain(n), (1 << n) - 1)
     assert len(cuts) == n - 1
     assert cuts == sorted(cuts, key=lambda c: c[0].bit_count())  # grown one part at a time
+
+
+def test_hub_shortcut_lists_the_cuts_of_the_growth_in_its_order():
+    """A node whose lowest component touches all others, which touch no other (a plate and
+    its pegs), gets its cuts without the growth: the same cuts in the same order."""
+    rng = random.Random(3)
+    checked = 0
+    for _ in range(150):
+        n = rng.randint(2, 9)
+        hub = rng.randrange(n)
+        edges = [(hub, j) for j in range(n) if j != hub]
+        for _ in range(rng.choice([0, 0, 1, 3])):
+            edges.append(tuple(rng.sample(range(n), 2)))
+        g = LiaisonGraph(n, edges)
+        for node in range(1, 1 << n):
+            if g.connected(node):
+                assert connected_cuts(g, node) == connected_cuts(g, node, hub_shortcut=False)
+                checked += 1
+    assert checked > 5000

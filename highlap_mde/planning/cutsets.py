@@ -37,16 +37,40 @@ __all__ = ["connected_cuts", "brute_force_cuts", "enumerate_nodes", "Enumeration
 _Growth = tuple[int, int, int, int, bool]
 
 
-def connected_cuts(graph: LiaisonGraph, node: int) -> list[tuple[int, int]]:
+def connected_cuts(graph: LiaisonGraph, node: int, *, hub_shortcut: bool = True) -> list[tuple[int, int]]:
     """Every cut ``(C, S \\ C)`` of the connected ``node`` into two connected halves.
 
     Each unordered cut appears once, with the half holding the lowest component first.
+    ``hub_shortcut``: when the lowest component touches every other one and those touch
+    no other (a plate with its pegs, the centre of a star), list the cuts directly --
+    each other component alone against the rest -- in the order the growth below would
+    give them (the tests compare both).
     """
     if popcount(node) < 2:
         return []
     t = node & -node
     adj = graph.adjacency
     out: list[tuple[int, int]] = []
+    if hub_shortcut:
+        first = node ^ t
+        if not first & ~adj[t.bit_length() - 1]:
+            scan = first
+            while scan:
+                low = scan & -scan
+                if adj[low.bit_length() - 1] & first:
+                    break
+                scan ^= low
+            else:
+                low = first & -first
+                if first == low:
+                    return [(t, first)]
+                scan = first ^ low
+                while scan:  # the growth step on the lowest one lists all the others alone...
+                    k = scan & -scan
+                    out.append((node ^ k, k))
+                    scan ^= k
+                out.append((node ^ low, low))  # ...and the next step the lowest alone
+                return out
 
     def reach(seed: int, within: int) -> int:
         comp = frontier = seed
@@ -219,8 +243,17 @@ def enumerate_nodes(
         found = cuts(graph, node)
         result.examined += len(found)
         if accept is None and allowed is None:  # connectivity only: every connected cut is kept
-            kept = found
-            accepted = [Cut(node, a, b, True) for a, b in found]
+            accepted: list[Cut] = []
+            add = accepted.append
+            for a, b in found:
+                add(Cut(node, a, b, True))
+                if a not in seen:
+                    seen.add(a)
+                    queue.append(a)
+                if b not in seen:
+                    seen.add(b)
+                    queue.append(b)
+            kept: list[tuple[int, int]] = []
         else:
             kept, accepted = [], []
             for a, b in found:
