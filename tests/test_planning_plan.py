@@ -406,3 +406,17 @@ def test_write_contacts_never_overwrites_the_input(tmp_path, capsys):
     code, _, err = run_cli(["plan", str(model), "-o", str(tmp_path), "--write-contacts"], capsys)
     assert code == 1 and "overwrite" in err
     assert model.read_bytes() == before
+
+
+def test_progress_lines_name_cuts_nodes_and_best_cost(motor, monkeypatch):
+    """A long plan reports (here: every expansion) what it has examined and the best cost so far."""
+    import highlap_mde.planning.cutsets as cutsets
+    import highlap_mde.planning.topdown as topdown
+
+    monkeypatch.setattr(topdown, "PROGRESS_EVERY", 0.0)
+    monkeypatch.setattr(cutsets, "PROGRESS_EVERY", 0.0)
+    for best_only, words in ((True, ("subassemblies expanded", "cuts examined", "best cost so far")),
+                             (False, ("nodes expanded", "cuts examined", "best cost"))):
+        lines: list[str] = []
+        plan(motor[1], PlanOptions(best_only=best_only, progress=lines.append))
+        assert lines and all(w in lines[-1] for w in words), lines

@@ -33,6 +33,9 @@ from highlap_mde.planning.liaison import LiaisonGraph, popcount
 
 __all__ = ["connected_cuts", "brute_force_cuts", "enumerate_nodes", "Enumeration", "Cut"]
 
+#: seconds between two progress lines of :func:`enumerate_nodes`
+PROGRESS_EVERY = 1.0
+
 #: one growth step of :func:`connected_cuts`: (half, other half, excluded, neighbours, other connected)
 _Growth = tuple[int, int, int, int, bool]
 
@@ -271,7 +274,7 @@ def enumerate_nodes(
                 seen.add(b)
                 queue.append(b)
         result.cuts[node] = accepted
-        if progress is not None and time.perf_counter() - last >= 1.0:
+        if progress is not None and time.perf_counter() - last >= PROGRESS_EVERY:
             last = time.perf_counter()
             progress(f"planning (full graph): {head} of {len(queue)} nodes expanded, {result.examined} cuts "
                      f"examined, {result.hyperarc_count} feasible, best cost not known before the end")

@@ -52,6 +52,8 @@ __all__ = ["TopDown", "TopDownStats", "TIE"]
 TIE = 1e-12
 #: slack of the budget tests: a bound must exceed a budget by this to prune
 SLACK = 1e-9
+#: seconds between two progress lines
+PROGRESS_EVERY = 1.0
 
 
 @dataclass
@@ -186,7 +188,7 @@ class TopDown:
         if self.progress is None:
             return
         now = time.perf_counter()
-        if now - self._last >= 1.0:
+        if now - self._last >= PROGRESS_EVERY:
             self._last = now
             best = f"{self.best_root:.5f}" if math.isfinite(self.best_root) else "none yet"
             self.progress(f"planning (best only): {self.stats.expanded} subassemblies expanded, "
