@@ -36,6 +36,17 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
+class _SubcommandParser(_Parser):
+    """A subcommand's parser: it takes every argument after the subcommand's name, so an
+    argument it does not know is its error, shown with its own usage (not the top level's)."""
+
+    def parse_known_args(self, args: Any = None, namespace: Any = None) -> Any:
+        parsed, extras = super().parse_known_args(args, namespace)
+        if extras:
+            self.error(f"unrecognized arguments: {' '.join(extras)}")
+        return parsed, extras
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="highlap",
@@ -43,7 +54,7 @@ def build_parser() -> argparse.ArgumentParser:
         "Each stage reads the previous stage's file; 'run' does all stages.",
     )
     parser.add_argument("--version", action="version", version=f"highlap-mde {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_SubcommandParser)
     for name, help_text, add_arguments, _ in _commands():
         p = sub.add_parser(name, help=help_text, description=help_text)
         p.add_argument("--json", action="store_true", help="print one JSON document on stdout")
@@ -88,7 +99,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         message = f"internal error: {type(exc).__name__}: {exc} (rerun with --debug for the traceback)"
         outcome = Outcome({"ok": False, "error": message, "diagnostics": []}, f"highlap: {message}", 1)
     if args.json:
-        print(json.dumps(outcome.document, indent=2, sort_keys=False))
+        # every document says whether the command succeeded, first; a command's own "ok" wins
+        document = {"ok": outcome.code == 0, **outcome.document}
+        print(json.dumps(document, indent=2, sort_keys=False))
         if outcome.text and outcome.code:
             print(outcome.text, file=sys.stderr)
     elif outcome.text:

@@ -146,3 +146,32 @@ def test_real_process(tmp_path: Path) -> None:
         if status:
             assert document["diagnostics"][0]["line"] == 40
             assert "the radii do not match" in document["diagnostics"][0]["message"]
+
+
+def test_every_json_document_has_ok(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    model = MODELS / "tasks" / "put_down.assembly.xmi"
+    out = tmp_path / "out"
+    calls = {
+        "validate": [str(model)],
+        "plan": [str(model), "-o", str(out)],
+        "classify": [str(out / "put_down.andor.xmi")],
+        "decompose": [str(out / "put_down.andor.xmi"), "-o", str(out)],
+        "generate": [str(out / "put_down.tasks.xmi"), "-o", str(out / "generated")],
+        "run": [str(model), "-o", str(tmp_path / "run")],
+        "examples": [],
+    }
+    assert set(calls) | {"simulate"} >= set(SUBCOMMANDS)
+    for name, args in calls.items():
+        code, stdout, err = run(capsys, name, *args, "--json")
+        document = json.loads(stdout)
+        assert code == 0 and document["ok"] is True, (name, err)
+    code, stdout, _ = run(capsys, "generate", "--list-targets", "--json")
+    assert code == 0 and json.loads(stdout)["ok"] is True
+
+
+@pytest.mark.parametrize("name", SUBCOMMANDS)
+def test_a_bad_option_after_a_subcommand_prints_its_usage(name: str, capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, err = run(capsys, name, "x.xmi", "--no-such-option")
+    assert code == 2 and out == ""
+    assert err.startswith(f"usage: highlap {name} ")
+    assert f"highlap {name}: error: unrecognized arguments: --no-such-option" in err

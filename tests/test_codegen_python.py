@@ -226,3 +226,26 @@ def test_output_that_is_no_python_is_a_codegen_error() -> None:
     assert format_python("x=( 1,2 )\n") == "x = (1, 2)\n"
     with pytest.raises(CodegenError, match="the output of python_controller/task.py.j2 is not valid Python"):
         format_python("def f(:\n", "python_controller/task.py.j2")
+
+
+def test_refusal_names_the_first_edited_line_and_force_keeps_the_edit(demo: Path,
+                                                                     capsys: pytest.CaptureFixture[str]) -> None:
+    controller = demo / "out" / "demo" / "controller.py"
+    original = controller.read_text()
+    edited = original.replace('NAME = "demo"', 'NAME = "mine"')
+    line = next(k for k, t in enumerate(edited.splitlines(), start=1) if t == 'NAME = "mine"')
+    assert line > 1
+    controller.write_text(edited)
+    assert main(["generate", str(demo / "demo.tasks.xmi"), "-o", str(demo / "out")]) == 1
+    err = capsys.readouterr().err
+    assert f"{controller}:{line}: error: refusing to overwrite: its generated part was edited by hand " \
+           f"(the first edited line: 'NAME = \"mine\"')" in err
+    assert controller.read_text() == edited
+    assert main(["generate", str(demo / "demo.tasks.xmi"), "-o", str(demo / "out"), "--force", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    kept = controller.with_name("controller.py.orig")
+    assert doc["ok"] and doc["kept"] == [str(kept)]
+    assert kept.read_text() == edited and controller.read_text() == original
+    controller.write_text(edited)  # a second forced run keeps the older copy too
+    assert main(["generate", str(demo / "demo.tasks.xmi"), "-o", str(demo / "out"), "--force"]) == 0
+    assert kept.read_text() == edited and controller.with_name("controller.py.orig.1").read_text() == edited

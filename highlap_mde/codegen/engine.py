@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -145,14 +146,16 @@ class GenerationResult:
     unchanged: list[str] = field(default_factory=list)
     removed: list[str] = field(default_factory=list)
     orphaned: list[str] = field(default_factory=list)
+    #: hand-edited files that --force overwrote or removed, kept as ``<file>.orig``
+    kept: list[str] = field(default_factory=list)
 
     def merge(self, other: GenerationResult) -> None:
-        for name in ("files", "written", "unchanged", "removed", "orphaned"):
+        for name in ("files", "written", "unchanged", "removed", "orphaned", "kept"):
             getattr(self, name).extend(getattr(other, name))
 
     def as_dict(self) -> dict[str, Any]:
         return {"files": list(self.files), "written": len(self.written), "unchanged": len(self.unchanged),
-                "removed": len(self.removed), "orphaned": list(self.orphaned)}
+                "removed": len(self.removed), "orphaned": list(self.orphaned), "kept": list(self.kept)}
 
 
 def _read_manifest(folder: Path) -> dict[str, dict[str, str]]:
@@ -182,9 +185,15 @@ class WritePlan:
     orphan_writes: dict[Path, str]
     removals: list[Path]
     manifest: str
+    #: hand-edited files (path -> its text) to keep as ``<file>.orig`` before --force overwrites them
+    backups: dict[Path, str] = field(default_factory=dict)
 
     def apply(self) -> GenerationResult:
         result = self.result
+        for path, old in sorted(self.backups.items()):
+            kept = _free_name(path.with_name(path.name + ".orig"))
+            write_atomic(kept, old.encode("utf-8"))
+            result.kept.append(str(kept))
         for path, text in self.writes:
             write_atomic(path, text.encode("utf-8"))
             result.written.append(str(path))
@@ -202,6 +211,45 @@ class WritePlan:
         if not mpath.exists() or mpath.read_text(encoding="utf-8") != self.manifest:
             write_atomic(mpath, self.manifest.encode("utf-8"))
         return result
+
+
+def _free_name(path: Path) -> Path:
+    """``path``, or ``path.1``, ``path.2``... : the first that does not exist (an older copy is kept too)."""
+    candidate, k = path, 0
+    while candidate.exists():
+        k += 1
+        candidate = path.with_name(f"{path.name}.{k}")
+    return candidate
+
+
+def first_difference(old: str, new: str) -> tuple[int, str]:
+    """(1-based line number in ``old``, that line) of the first line where ``old``
+    differs from ``new``; (0, "") when they are equal."""
+    a, b = old.splitlines(), new.splitlines()
+    for k, (x, y) in enumerate(zip(a, b, strict=False), start=1):
+        if x != y:
+            return k, x
+    if len(a) == len(b):
+        return 0, ""
+    k = min(len(a), len(b)) + 1
+    return k, a[k - 1] if k <= len(a) else ""
+
+
+def _edited_line(old: str, fresh: str) -> tuple[int, str]:
+    """Where the hand edit of ``old`` starts: its first line that differs from the
+    fresh generation with the user regions of ``old`` put back (the generated text
+    of the last run is not kept, so a model change since then shows up here too)."""
+    try:
+        expected, _ = fill_regions(fresh, parse_regions(old))
+    except RegionError:
+        expected = fresh
+    line, text = first_difference(old, expected)
+    return (line or 1), text
+
+
+def _region_line(exc: RegionError) -> int:
+    m = re.match(r"line (\d+):", str(exc))
+    return int(m.group(1)) if m else 1
 
 
 def write_artefacts(folder: Path, artefacts: list[Artefact], targets_run: Iterable[str],
@@ -222,6 +270,7 @@ def plan_writes(folder: Path, artefacts: list[Artefact], targets_run: Iterable[s
     problems: list[Diagnostic] = []
     writes: list[tuple[Path, str]] = []
     orphan_writes: dict[Path, str] = {}
+    backups: dict[Path, str] = {}
     new_manifest = {k: v for k, v in manifest.items() if v.get("target") not in run}
 
     def owned(rel: str, text: str) -> bool:
@@ -248,21 +297,30 @@ def plan_writes(folder: Path, artefacts: list[Artefact], targets_run: Iterable[s
         text = art.text
         if path.exists():
             old = path.read_text(encoding="utf-8")
-            if not force and not owned(art.path, old):
-                why = ("its generated part was edited by hand" if art.path in manifest
-                       else "it was not written by the generator")
-                # only Python modules have user-code regions; a report or diagram is regenerated whole
-                hint = ("move hand-written code into a '# region user: <id>' block" if path.suffix == ".py"
-                        else "move the file away to keep the edit")
-                problems.append(Diagnostic(str(path), 1, "error",
-                                           f"refusing to overwrite: {why}; {hint}, or rerun with --force"))
-                continue
+            if not owned(art.path, old):
+                if force:
+                    backups[path] = old  # --force overwrites, and keeps the edit beside it
+                else:
+                    edited = art.path in manifest
+                    why = ("its generated part was edited by hand" if edited
+                           else "it was not written by the generator")
+                    # only Python modules have user-code regions; a report or diagram is regenerated whole
+                    hint = ("move hand-written code into a '# region user: <id>' block" if path.suffix == ".py"
+                            else "move the file away to keep the edit")
+                    line, content = _edited_line(old, text) if edited else (1, "")
+                    where = f" (the first edited line: {content.strip()[:80]!r})" if edited else ""
+                    problems.append(Diagnostic(str(path), line, "error",
+                                               f"refusing to overwrite: {why}{where}; {hint}, or rerun with "
+                                               f"--force (which keeps the edited file as {path.name}.orig)"))
+                    continue
             try:
                 text, orphans = fill_regions(text, parse_regions(old))
             except RegionError as exc:
                 if not force:
-                    problems.append(Diagnostic(str(path), 1, "error", f"unbalanced user-code regions: {exc}"))
+                    problems.append(Diagnostic(str(path), _region_line(exc), "error",
+                                               f"unbalanced user-code regions: {exc}"))
                     continue
+                backups[path] = old
                 orphans = {}
             orphan(path, art.path, orphans)
             if text == old:
@@ -281,11 +339,14 @@ def plan_writes(folder: Path, artefacts: list[Artefact], targets_run: Iterable[s
         path = folder / rel
         if path.exists():
             old = path.read_text(encoding="utf-8")
-            if not force and not owned(rel, old):
-                problems.append(Diagnostic(str(path), 1, "error",
-                                           "refusing to remove a file no longer generated: its generated part "
-                                           "was edited by hand; move it away or rerun with --force"))
-                continue
+            if not owned(rel, old):
+                if not force:
+                    problems.append(Diagnostic(str(path), 1, "error",
+                                               "refusing to remove a file no longer generated: its generated part "
+                                               "was edited by hand; move it away or rerun with --force (which "
+                                               f"keeps it as {path.name}.orig)"))
+                    continue
+                backups[path] = old
             try:
                 orphan(path, rel, {k: v for k, v in parse_regions(old).items() if v.strip()})
             except RegionError:
@@ -293,4 +354,4 @@ def plan_writes(folder: Path, artefacts: list[Artefact], targets_run: Iterable[s
             removals.append(path)
     if problems:
         raise CodegenError(f"{len(problems)} file(s) refused", problems[0].file, 1, diagnostics=problems)
-    return WritePlan(folder, result, writes, orphan_writes, removals, _manifest_text(new_manifest))
+    return WritePlan(folder, result, writes, orphan_writes, removals, _manifest_text(new_manifest), backups)

@@ -44,6 +44,8 @@ def run(args: argparse.Namespace, log: Log) -> Outcome:
             f"{doc['removed']} removed")
     if result.orphaned:
         text += "\nuser code of vanished regions kept in: " + ", ".join(result.orphaned)
+    if result.kept:
+        text += "\nhand-edited files overwritten by --force kept as: " + ", ".join(result.kept)
     return Outcome(doc, text, 0)
 
 
