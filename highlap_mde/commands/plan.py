@@ -17,6 +17,9 @@ HELP = "plan every feasible assembly sequence of an assembly model into an AND/O
 DEFAULT_OUTPUT = Path("highlap-out")
 #: larger AND/OR graphs get a DOT file but no SVG (Graphviz's layout time explodes)
 SVG_MAX_HYPERARCS = 2000
+#: larger AND/OR graphs get no SVG: it would not be legible (Cranfield's 174 nodes drew 28,433 pt wide);
+#: the interactive <name>.andor.html shows every graph
+SVG_MAX_NODES = 40
 #: seconds Graphviz may take for the SVG
 SVG_TIMEOUT = 120
 
@@ -26,7 +29,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("-o", "--output", metavar="DIR",
                         help="the output folder (default: ./highlap-out/<name>/ in the current folder); "
                              "it receives <name>.andor.xmi, <name>.plan.txt (Fig. 6), <name>.andor.dot and, "
-                             "when Graphviz 'dot' is installed, <name>.andor.svg")
+                             "<name>.plan.dot (the best plan as an assembly tree), <name>.andor.html (the whole graph, "
+                             "interactive) and, when Graphviz 'dot' is installed, <name>.plan.svg and (for graphs "
+                             f"of at most {SVG_MAX_NODES} nodes) <name>.andor.svg")
     parser.add_argument("-k", "--k-best", type=int, default=1, metavar="K",
                         help="keep the K best plans in the AND/OR graph (default 1)")
     parser.add_argument("-w", "--weight", action="append", default=[], metavar="CRITERION=VALUE",
@@ -77,12 +82,11 @@ def _names(node: Any) -> list[str]:
 
 
 def run(args: argparse.Namespace, log: Log) -> Outcome:
-    from highlap_mde.codegen.documents import render_dot, render_plan_text
-    from highlap_mde.codegen.graphviz import render_svg
     from highlap_mde.geometry.contacts import write_contacts
     from highlap_mde.geometry.validation import has_errors, validate
     from highlap_mde.model.resource import ModelSet, write_atomic
     from highlap_mde.planning import PlanOptions, plan_with_result
+    from highlap_mde.transform.report import plan_step_text
 
     model = Path(args.model)
     weights = _weights(args.weight)
@@ -113,7 +117,9 @@ def run(args: argparse.Namespace, log: Log) -> Outcome:
                             f"and {len(graph.hyperarcs)} hyperarcs but the whole product cannot be reached; "
                             f"check the relations and the geometry", str(model),
                             diagnostics=result.infeasible)
-    # everything is computed: now write, each file atomically
+    # the documents are made before the first file is written: a failure leaves no partial output
+    documents = _documents(graph, name, connectivity_only=args.connectivity_only)
+    svgs, svg_notes = _svgs(graph, name, documents)
     written = []
     if args.write_contacts:
         if (out / f"{name}.assembly.xmi").resolve() == model.resolve():
@@ -122,21 +128,10 @@ def run(args: argparse.Namespace, log: Log) -> Outcome:
         write_contacts(assembly, result_contacts(result))
         written.append(models.save(assembly, out / f"{name}.assembly.xmi"))
     written.append(models.save(graph, out / f"{name}.andor.xmi"))
-    text = render_plan_text(graph)
-    write_atomic(out / f"{name}.plan.txt", text.encode())
-    written.append(out / f"{name}.plan.txt")
-    dot = render_dot(graph)
-    write_atomic(out / f"{name}.andor.dot", dot.encode())
-    written.append(out / f"{name}.andor.dot")
-    svg_note = ""
-    if len(graph.hyperarcs) > SVG_MAX_HYPERARCS:
-        svg_note = (f"the AND/OR graph has {len(graph.hyperarcs)} hyperarcs, more than Graphviz lays out in "
-                    f"reasonable time ({SVG_MAX_HYPERARCS}): no SVG; render {name}.andor.dot yourself if needed")
-    else:
-        svg, svg_note = render_svg(dot, fast=True, timeout=SVG_TIMEOUT)
-        if svg is not None:
-            write_atomic(out / f"{name}.andor.svg", svg)
-            written.append(out / f"{name}.andor.svg")
+    for file_name, data in {**documents, **svgs}.items():
+        write_atomic(out / file_name, data)
+        written.append(out / file_name)
+    svg_note = "; ".join(svg_notes)
     best = graph.plans[0]
     best_plan = []
     for h in best.hyperarcs:
@@ -174,8 +169,8 @@ def run(args: argparse.Namespace, log: Log) -> Outcome:
     lines.append(f"{model}: {len(graph.nodes)} nodes, {len(graph.hyperarcs)} hyperarcs, {counted} "
                  f"in {seconds:.2f} s; best plan cost {best.totalCost:.5f}:")
     for k, step in enumerate(best_plan, start=1):
-        lines.append(f"  {k}. {', '.join(step['active'])} -> {', '.join(step['passive'])} "
-                     f"({step['lds']}, depart {tuple(round(x, 3) for x in step['depart'])}, {step['stability']})")
+        lines.append("  " + plan_step_text(k, step["active"], step["passive"], step["lds"], step["depart"],
+                                           step["stability"]))
     lines += [f"wrote {p}" for p in written]
     if svg_note:
         lines.append(svg_note)
@@ -197,6 +192,42 @@ class _ProgressLine:
         if self.shown:
             sys.stderr.write("\n")
             sys.stderr.flush()
+
+
+def _documents(graph: Any, name: str, connectivity_only: bool = False) -> dict[str, bytes]:
+    """The text files of a plan, by file name: Fig. 6, the AND/OR graph's DOT, the plan
+    tree's DOT and the interactive page of the AND/OR graph."""
+    from highlap_mde.codegen.documents import render_dot, render_plan_text
+    from highlap_mde.codegen.pictures import render_andor_page, render_plan_tree, task_labels
+
+    labels = {} if connectivity_only else task_labels(graph)
+    return {f"{name}.plan.txt": render_plan_text(graph).encode(),
+            f"{name}.andor.dot": render_dot(graph).encode(),
+            f"{name}.plan.dot": render_plan_tree(graph, labels).encode(),
+            f"{name}.andor.html": render_andor_page(graph, labels).encode()}
+
+
+def _svgs(graph: Any, name: str, documents: dict[str, bytes]) -> tuple[dict[str, bytes], list[str]]:
+    """The SVGs Graphviz draws (the plan tree; the whole AND/OR graph only while it is
+    legible) and the notes on those it did not draw."""
+    from highlap_mde.codegen.graphviz import render_svg
+
+    svgs: dict[str, bytes] = {}
+    svg, note = render_svg(documents[f"{name}.plan.dot"].decode(), timeout=SVG_TIMEOUT)
+    if svg is None:  # no Graphviz (or it failed): the DOT files are there to render
+        return svgs, [f"{note} (the DOT files are written)"]
+    svgs[f"{name}.plan.svg"] = svg
+    if len(graph.nodes) > SVG_MAX_NODES:
+        return svgs, [f"the AND/OR graph has {len(graph.nodes)} nodes, too many for a legible SVG (at most "
+                      f"{SVG_MAX_NODES}): see {name}.andor.html (interactive) and the plan tree {name}.plan.svg"]
+    if len(graph.hyperarcs) > SVG_MAX_HYPERARCS:
+        return svgs, [f"the AND/OR graph has {len(graph.hyperarcs)} hyperarcs, more than Graphviz lays out in "
+                      f"reasonable time ({SVG_MAX_HYPERARCS}): no SVG; see {name}.andor.html"]
+    svg, note = render_svg(documents[f"{name}.andor.dot"].decode(), fast=True, timeout=SVG_TIMEOUT)
+    if svg is None:
+        return svgs, [note]
+    svgs[f"{name}.andor.svg"] = svg
+    return svgs, []
 
 
 def result_contacts(result: Any) -> list[Any]:

@@ -20,7 +20,17 @@ __all__ = [
     "program_document",
     "report_context",
     "action_text",
+    "plan_step_text",
 ]
+
+
+def plan_step_text(k: int, active: list[str], passive: list[str], lds: str, depart: Any,
+                   stability: str | None) -> str:
+    """One numbered step of a plan as ``highlap plan`` prints it: ``3. Spacer2 -> Base,
+    Sideplate1, Spacer1 (halfline, depart (0.0, 0.0, 1.0), PARTIAL)``; ``depart`` is the
+    direction in which the active half leaves (world frame, unit vector)."""
+    return (f"{k}. {', '.join(active)} -> {', '.join(passive)} "
+            f"({lds}, depart {tuple(round(float(x), 3) for x in depart)}, {stability})")
 
 
 def _type_name(task: Any) -> str:
@@ -116,8 +126,17 @@ def report_context(program: Any) -> dict[str, Any]:
                           frames=[_frame_row(f) for f in task.frames],
                           parameters=[{"name": p.name, "value": float(p.value), "unit": p.unit or ""}
                                       for p in task.parameters]))
+    steps = []
+    for k, task in enumerate(program.tasks, start=1):
+        arc = task.hyperarc
+        stability = arc.stability.name if arc is not None and arc.stability is not None else None
+        steps.append(plan_step_text(k, [c.name for c in task.active], [c.name for c in task.passive],
+                                    task.localDepartSpace.name if task.localDepartSpace is not None else "",
+                                    task.departDirection, stability)
+                     + f": {task.name}")
     assembly = program.assembly
     return {
+        "steps": steps,
         "program": program.name,
         "assembly": assembly.name if assembly is not None else "",
         "library": program.library.name if program.library is not None else "",
