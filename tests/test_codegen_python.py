@@ -249,3 +249,14 @@ def test_refusal_names_the_first_edited_line_and_force_keeps_the_edit(demo: Path
     controller.write_text(edited)  # a second forced run keeps the older copy too
     assert main(["generate", str(demo / "demo.tasks.xmi"), "-o", str(demo / "out"), "--force"]) == 0
     assert kept.read_text() == edited and controller.with_name("controller.py.orig.1").read_text() == edited
+
+
+def test_a_file_equal_to_the_fresh_generation_is_no_hand_edit(demo: Path) -> None:
+    from highlap_mde.codegen.engine import MANIFEST
+
+    record = demo / "out" / "demo" / MANIFEST
+    doc = json.loads(record.read_text())
+    doc["files"]["controller.py"]["sha256"] = "0" * 64  # a record from another generator version
+    record.write_text(json.dumps(doc))
+    assert main(["generate", str(demo / "demo.tasks.xmi"), "-o", str(demo / "out")]) == 0
+    assert not (demo / "out" / "demo" / "controller.py.orig").exists()

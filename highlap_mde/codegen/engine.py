@@ -297,7 +297,8 @@ def plan_writes(folder: Path, artefacts: list[Artefact], targets_run: Iterable[s
         text = art.text
         if path.exists():
             old = path.read_text(encoding="utf-8")
-            if not owned(art.path, old):
+            # a file that is what the generator makes now holds no edit, whatever the record says
+            if old != text and not owned(art.path, old):
                 if force:
                     backups[path] = old  # --force overwrites, and keeps the edit beside it
                 else:
