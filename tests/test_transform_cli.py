@@ -25,7 +25,7 @@ def plan_file(tmp_path):
 def test_classify_json(plan_file, capsys):
     code, out, _ = run_cli(capsys, "classify", str(plan_file), "--json")
     assert code == 0
-    assert json.loads(out) == {"tasks": [{
+    assert json.loads(out) == {"ok": True, "tasks": [{
         "name": "RT_1", "type": "Peg-In-Hole", "n": 1, "active": ["Peg"], "passive": ["Block"],
         "ssr": ["Peg.Shaft1 fits Block.Hole1"], "lds": "halfline", "tool": "jaw_gripper_1"}]}
 
