@@ -37,8 +37,9 @@ def render_dot(graph: Any) -> str:
     return render("andor_dot", "andor.dot.j2", **dot_context(graph))
 
 
-def render_report(program: Any, fmt: str = "md") -> str:
-    """The Table II report of every task of ``program`` (``fmt``: ``md`` or ``html``)."""
+def render_report(program: Any, fmt: str = "md", orphaned: list[dict[str, Any]] | None = None) -> str:
+    """The Table II report of every task of ``program`` (``fmt``: ``md`` or ``html``);
+    ``orphaned``: the documents of hand-written tasks the plan no longer has."""
     if fmt not in REPORT_TEMPLATES:
         raise ValueError(f"unknown report format {fmt!r}; one of {', '.join(REPORT_TEMPLATES)}")
-    return render(REPORT_TARGET, REPORT_TEMPLATES[fmt], **report_context(program))
+    return render(REPORT_TARGET, REPORT_TEMPLATES[fmt], **report_context(program), orphaned=orphaned or [])

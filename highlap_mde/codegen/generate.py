@@ -9,10 +9,41 @@ from typing import Any
 from highlap_mde.codegen.builtin import DEFAULT_TARGETS, PLAN_TARGETS
 from highlap_mde.codegen.engine import Artefact, GenerationResult, plan_writes
 from highlap_mde.codegen.registry import target, targets
-from highlap_mde.errors import CodegenError
+from highlap_mde.errors import CodegenError, Diagnostic
 from highlap_mde.model.resource import ModelSet
 
-__all__ = ["generate", "load_program"]
+__all__ = ["generate", "load_program", "undecomposed_tasks"]
+
+
+def undecomposed_tasks(program: Any) -> list[Diagnostic]:
+    """A located error for each task of ``program`` without skill primitives: the skill
+    library could not decompose it and nobody wrote its primitives by hand. A program
+    with such a task must not be generated: the step would never run."""
+    from highlap_mde.geometry.contacts import ssr_text
+    from highlap_mde.model.resource import location
+
+    found = []
+    for task in program.tasks:
+        if task.primitives:
+            continue
+        file, line, path = location(task)
+        kind = task.type.name if task.type is not None else "Unclassified"
+        ssrs = ", ".join(ssr_text(s) for s in task.ssrs) or "none"
+        found.append(Diagnostic(
+            file, line, "error",
+            f"{task.name} ({kind}: {', '.join(c.name for c in task.active)} -> "
+            f"{', '.join(c.name for c in task.passive)}; SSRs: {ssrs}) has no skill primitives: the skill library "
+            f"cannot decompose it{': ' + task.note if task.note else ''}. Add its primitives by hand in this task "
+            f"model (SkillPrimitive elements under the task) and run decompose again, or change the model so "
+            f"that the step classifies", path))
+    return found
+
+
+def _refuse_undecomposed(program: Any) -> None:
+    problems = undecomposed_tasks(program)
+    if problems:
+        raise CodegenError(f"{len(problems)} task(s) without skill primitives: nothing was generated",
+                           problems[0].file, problems[0].line, diagnostics=problems)
 
 
 def load_program(path: str | os.PathLike[str]) -> Any:
@@ -36,6 +67,7 @@ def generate(program: Any, output: str | os.PathLike[str], names: list[str] | tu
     if source is None:
         resource = program.eResource
         source = Path(resource.uri.plain).name if resource is not None else f"{program.name}.tasks.xmi"
+    _refuse_undecomposed(program)
     chosen = list(names) if names else list(DEFAULT_TARGETS)
     if not names and program.plan is None:
         # the plan's targets have nothing to show for a program without a plan

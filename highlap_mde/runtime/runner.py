@@ -37,8 +37,10 @@ def run_task(robot: Robot, task: TaskSpec, *, max_primitive_runs: int = MAX_PRIM
         robot.begin_task(task)
     g = TaskGeometry(task)
     report = TaskReport(task.name)
-    if not task.primitives:
-        return report
+    if not task.primitives:  # a step nobody decomposed never ran: never report it as done
+        return report.stop(Status.NOT_EXECUTABLE, f"task {task.name} has no skill primitives (the skill "
+                                                  f"library cannot decompose it and none were written by hand): "
+                                                  f"nothing ran")
     order = list(task.primitives)
     current: Primitive | None = order[0]
     runs = 0

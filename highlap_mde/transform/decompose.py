@@ -48,6 +48,7 @@ from highlap_mde.runtime.vocabulary import COMPUTED_FRAMES, STATE_LITERALS, TOOL
 from highlap_mde.transform.classify import TYPE_NAMES, TransformWarning, oriented_ssr, real
 from highlap_mde.transform.expressions import comparisons, copy_condition
 from highlap_mde.transform.geometry import axis_segment, feature_matrix, world_points
+from highlap_mde.transform.handwritten import is_handwritten
 from highlap_mde.transform.library import load_library, template_for
 
 __all__ = ["decompose", "Binding", "BINDERS", "bind_task", "grasp_pose", "REQUIRED_PARAMETERS", "SUPPLY_FRAMES", "supply_area", "supply_layout", "supply_transform"]
@@ -568,6 +569,14 @@ class _Binder:
                                              path))
 
 
+def _sensors_of(sp: Any) -> list[Any]:
+    """The sensors a primitive names: its own list and those its conditions read."""
+    found = list(sp.sensors)
+    for cond in (sp.start, sp.goal):
+        found += [c.sensor for c in comparisons(cond) if c.sensor is not None]
+    return found
+
+
 def _type(task: Any) -> str:
     return TYPE_NAMES.get(task.type.name, task.type.name)
 
@@ -577,7 +586,10 @@ def decompose(program: Any, library: Any = None, *, diagnostics: list[Diagnostic
     template, in place, and return the program.
 
     ``library`` is a loaded ``SkillLibrary`` (the shipped one when None).
-    Unclassified tasks keep no primitives. Running it again re-binds from scratch.
+    Unclassified tasks get no primitives from the library; a task whose primitives were
+    written by hand (:func:`highlap_mde.transform.handwritten.is_handwritten`, carried
+    over from the previous task model by :func:`~highlap_mde.transform.handwritten.carry_over`)
+    keeps them, its frames and its parameters. Running it again re-binds the others from scratch.
     Warnings (a part wider than the jaws, an unknown name in a condition) go to
     ``diagnostics`` when given, else are issued as :class:`TransformWarning`.
     """
@@ -585,14 +597,24 @@ def decompose(program: Any, library: Any = None, *, diagnostics: list[Diagnostic
     if library is None:
         library = load_library()
     program.library = library
+    # the sensors the hand-written primitives read stay (by name); the library's are bound anew
+    kept = {s.name: s for t in program.tasks if is_handwritten(t) for sp in t.primitives for s in _sensors_of(sp)}
     program.sensors.clear()
     sensor_map: dict[int, Any] = {}
     for s in library.sensors:
+        if s.name in kept:
+            program.sensors.append(kept.pop(s.name))
+            sensor_map[id(s)] = program.sensors[-1]
+            continue
         copy = mm.task.Sensor(name=s.name, kind=s.kind, description=s.description)
         program.sensors.append(copy)
         sensor_map[id(s)] = copy
+    program.sensors.extend(kept.values())
     layout = supply_layout(program.assembly) if program.assembly is not None else None
     for task in program.tasks:
+        if is_handwritten(task):
+            task.userPrimitives = True  # the user's: never overwritten
+            continue
         task.frames.clear()
         task.parameters.clear()
         task.primitives.clear()

@@ -95,6 +95,8 @@ def task_document(task: Any, primitives: bool = False) -> dict[str, Any]:
     }
     if task.note:
         doc["note"] = task.note
+    if task.userPrimitives:
+        doc["handwritten"] = True
     if primitives:
         doc["primitives"] = [primitive_document(sp) for sp in task.primitives]
     return doc
