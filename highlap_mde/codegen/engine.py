@@ -30,7 +30,7 @@ from highlap_mde.codegen.regions import (
 )
 from highlap_mde.codegen.templates import environment
 from highlap_mde.errors import CodegenError, Diagnostic
-from highlap_mde.model.resource import write_atomic
+from highlap_mde.model.resource import free_name, write_atomic
 
 __all__ = [
     "Task",
@@ -191,7 +191,7 @@ class WritePlan:
     def apply(self) -> GenerationResult:
         result = self.result
         for path, old in sorted(self.backups.items()):
-            kept = _free_name(path.with_name(path.name + ".orig"))
+            kept = free_name(path.with_name(path.name + ".orig"))
             write_atomic(kept, old.encode("utf-8"))
             result.kept.append(str(kept))
         for path, text in self.writes:
@@ -211,15 +211,6 @@ class WritePlan:
         if not mpath.exists() or mpath.read_text(encoding="utf-8") != self.manifest:
             write_atomic(mpath, self.manifest.encode("utf-8"))
         return result
-
-
-def _free_name(path: Path) -> Path:
-    """``path``, or ``path.1``, ``path.2``... : the first that does not exist (an older copy is kept too)."""
-    candidate, k = path, 0
-    while candidate.exists():
-        k += 1
-        candidate = path.with_name(f"{path.name}.{k}")
-    return candidate
 
 
 def first_difference(old: str, new: str) -> tuple[int, str]:

@@ -8,7 +8,7 @@ from typing import Any
 
 from highlap_mde.commands._common import Log, Outcome, add_plan_arguments, model_name, output_dir
 from highlap_mde.errors import Diagnostic, HighlapError, TransformError
-from highlap_mde.model.resource import ModelSet, location, write_atomic
+from highlap_mde.model.resource import ModelSet, free_name, location, write_atomic
 
 NAME = "decompose"
 LIBRARY_COPY = "skill_library.xmi"
@@ -43,7 +43,7 @@ def run(args: argparse.Namespace, log: Log) -> Outcome:
     carried = carry_over(program, _previous(previous_file))
     decompose(program, library, diagnostics=diagnostics)
     orphaned = [task_document(t, primitives=True) for t in carried.orphaned]
-    kept_orphans = _free_name(previous_file.with_name(previous_file.name + ".orphaned")) if orphaned else None
+    kept_orphans = free_name(previous_file.with_name(previous_file.name + ".orphaned")) if orphaned else None
     for t in carried.orphaned:
         file, line, path = location(t)
         diagnostics.append(Diagnostic(file, line, "warning",
@@ -75,15 +75,6 @@ def run(args: argparse.Namespace, log: Log) -> Outcome:
     counts = ", ".join(f"{t['name']} {t['type']}: {len(t['primitives'])} primitives" for t in document["tasks"])
     text = f"{len(document['tasks'])} robot tasks ({counts})\nwrote " + ", ".join(str(f) for f in files)
     return Outcome(document, text, 0, diagnostics)
-
-
-def _free_name(path: Path) -> Path:
-    """``path``, or ``path.1``, ``path.2``...: the first that does not exist."""
-    candidate, k = path, 0
-    while candidate.exists():
-        k += 1
-        candidate = path.with_name(f"{path.name}.{k}")
-    return candidate
 
 
 def _previous(path: Path) -> Any:

@@ -51,6 +51,7 @@ __all__ = [
     "location",
     "model_path",
     "write_atomic",
+    "free_name",
     "same_class",
     "XMI_NS",
     "XSI_NS",
@@ -226,6 +227,16 @@ def save(root: Any, path: str | os.PathLike[str]) -> Path:
     if rset is not None:
         ms.rset = rset
     return ms.save(root, path)
+
+
+def free_name(path: Path) -> Path:
+    """``path``, or ``path.1``, ``path.2``...: the first that does not exist, so that a
+    kept copy (``.orig``, ``.orphaned``) never replaces an older one."""
+    candidate, k = path, 0
+    while candidate.exists():
+        k += 1
+        candidate = path.with_name(f"{path.name}.{k}")
+    return candidate
 
 
 def write_atomic(target: Path, data: bytes) -> None:
