@@ -157,7 +157,7 @@ def test_every_json_document_has_ok(tmp_path: Path, capsys: pytest.CaptureFixtur
         "classify": [str(out / "put_down.andor.xmi")],
         "decompose": [str(out / "put_down.andor.xmi"), "-o", str(out)],
         "generate": [str(out / "put_down.tasks.xmi"), "-o", str(out / "generated")],
-        "run": [str(model), "-o", str(tmp_path / "run")],
+        "run": [str(model), "-o", str(tmp_path / "run"), "--no-simulate"],
         "examples": [],
     }
     assert set(calls) | {"simulate"} >= set(SUBCOMMANDS)
