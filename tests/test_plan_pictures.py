@@ -79,9 +79,9 @@ def chromium() -> str:
     return system_tool("chromium", "chromium", "open the interactive AND/OR page in a headless browser")
 
 
-def _browse(chromium: str, page: Path, profile: Path, *args: str) -> str:
+def _browse(chromium: str, page: Path, profile: Path, *args: str, fragment: str = "") -> str:
     proc = subprocess.run([chromium, *CHROMIUM_FLAGS, f"--user-data-dir={profile}", "--window-size=1600,1000",
-                           *args, page.as_uri()], capture_output=True, text=True, timeout=300)
+                           *args, page.as_uri() + fragment], capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr[-2000:]
     return proc.stdout
 
@@ -96,6 +96,12 @@ def test_the_page_draws_every_node_in_a_browser(planned: dict, name: str, chromi
     assert status["drawn_nodes"] == status["nodes"] == doc["nodes"]
     assert status["drawn_arcs"] == status["arcs"] == doc["hyperarcs"]
     assert status["edges"] == 3 * doc["hyperarcs"]
+    plan_view = _browse(chromium, page, tmp_path / "profile3", "--dump-dom", fragment="#plan")
+    assert re.search(r'<button id="plan"[^>]*>whole graph</button>', plan_view)  # the best plan alone
+    search = _browse(chromium, page, tmp_path / "profile4", "--dump-dom", fragment="#part=Base" if name == "cranfield"
+                     else "#part=crank")
+    found = re.search(r'<span id="found">(\d+) of (\d+) nodes</span>', search)
+    assert found and 0 < int(found[1]) < int(found[2]) == doc["nodes"]
     shot = tmp_path / f"{name}.png"
     _browse(chromium, page, tmp_path / "profile2", f"--screenshot={shot}")
     data = shot.read_bytes()
