@@ -118,7 +118,7 @@ def andor_document(graph: Any, labels: dict[int, dict[str, str]] | None = None) 
                      "stability": _stability(h), "cost": round(float(h.arcCost), 6), "terms": terms,
                      "ssrs": [ssr_text(s) for s in h.ssrs], "plan": id(h) in in_plan,
                      "task": labels.get(id(h))})
-    return {"name": graph.name, "plans": int(graph.planCount or 0),
+    return {"name": graph.name, "plans": None if graph.planCount is None else int(graph.planCount),
             "best_cost": float(best.totalCost) if best is not None else None, "nodes": nodes, "arcs": arcs}
 
 
