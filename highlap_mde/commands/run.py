@@ -89,7 +89,8 @@ def run_stages(args: argparse.Namespace, log: Log, start: str = "plan") -> Outco
         planned = _stage(plan, log, model=args.model, output=str(out))
         doc = planned.document
         record("validate+plan", planned, time.perf_counter() - t,
-               f"{doc['nodes']} nodes, {doc['hyperarcs']} hyperarcs, {doc['plans']} plans, "
+               f"{doc['nodes']} nodes, {doc['hyperarcs']} hyperarcs, "
+               f"{'best plan only' if doc['plans'] is None else str(doc['plans']) + ' plans'}, "
                f"best plan of {len(doc['best_plan'])} steps")
         if doc.get("note"):
             lines.append(f"plan: {doc['note']}")  # e.g. no Graphviz: no SVG
