@@ -597,14 +597,25 @@ def _checked(text: str) -> str:
     return text
 
 
+#: what an attribute value must not hold as it is: a character to escape or one XML forbids
+_ATTR_ANY = re.compile('[&<>"\n\r\t\x00-\x08\x0b\x0c\x0e-\x1f\ud800-\udfff\ufffe\uffff]')
+
+
 def _attr(text: str) -> str:
+    if not _ATTR_ANY.search(text):  # the common case (names, numbers): one scan
+        return text
     text = _checked(text)
-    return _ATTR_SPECIAL.sub(lambda m: _ATTR_ESCAPES[m.group(0)], text) if _ATTR_SPECIAL.search(text) else text
+    return _ATTR_SPECIAL.sub(lambda m: _ATTR_ESCAPES[m.group(0)], text)
 
 
 def _text(text: str) -> str:
     text = _checked(text)
     return _TEXT_SPECIAL.sub(lambda m: _ATTR_ESCAPES[m.group(0)], text) if _TEXT_SPECIAL.search(text) else text
+
+
+def _number(value: float) -> str:
+    """:func:`_format` of a finite float, the common case."""
+    return repr(value + 0.0)
 
 
 def _values(obj: EObject, f: _Feature) -> Any:
@@ -643,7 +654,8 @@ def write_stream(root: EObject, target: Path, out: Any) -> None:
             value = _values(obj, f)
             if f.kind == "attr":
                 if f.many:
-                    items = [_format(f.etype, v) for v in value]
+                    items = [_number(v) if type(v) is float and math.isfinite(v) else _format(f.etype, v)
+                             for v in value]
                     if not items:
                         continue
                     if any(not t or _SPACE.search(t) for t in items):
