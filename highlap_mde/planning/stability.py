@@ -181,6 +181,7 @@ class _DirectLP:
         lp.a_matrix_.start_ = start
         lp.a_matrix_.index_ = index
         lp.a_matrix_.value_ = value
+        self._rows = np.arange(A.shape[0], dtype=np.int32)
         self.highs = _quiet_highs()
         self.highs.setOptionValue("presolve", "off")  # keep the basis between right-hand sides
         self.highs.passModel(lp)
@@ -188,9 +189,9 @@ class _DirectLP:
     def solve(self, rows: int, rhs: np.ndarray) -> tuple[bool, np.ndarray, np.ndarray, float]:
         """Set rows 0..rows-1 to equal ``rhs``; (optimal, x, row duals, objective); when
         infeasible, the row duals are HiGHS's dual (Farkas) ray, if it has one."""
-        for i in range(rows):
-            v = float(rhs[i])
-            self.highs.changeRowBounds(i, v, v)
+        values = np.ascontiguousarray(rhs[:rows], dtype=float)
+        # all rows at once (in the binding, missing from highspy's type stubs)
+        cast(Any, self.highs).changeRowsBounds(rows, self._rows[:rows], values, values)
         self.highs.run()
         status = self.highs.getModelStatus()
         if status != highspy.HighsModelStatus.kOptimal:
@@ -270,8 +271,7 @@ class _Programme:
 
     def rhs(self, g: np.ndarray) -> np.ndarray:
         b = np.zeros(6 * len(self.free))
-        for k, m in enumerate(self.masses):
-            b[6 * k:6 * k + 3] = -m * g
+        b.reshape(-1, 6)[:, :3] = -self.masses[:, None] * np.asarray(g, float)  # the force rows: -m g
         return b
 
     def normal_forces(self, lam: np.ndarray) -> np.ndarray:
@@ -400,7 +400,10 @@ class _Programme:
 
     def check(self, lam: np.ndarray, g: np.ndarray) -> bool:
         b = self.rhs(g)
-        return bool(np.allclose(self.A @ lam, b, atol=1e-7 * max(1.0, float(np.abs(b).max()))))
+        # np.allclose(A @ lam, b, atol=...) without its generic set-up (same test: rtol 1e-5)
+        scale = np.abs(b)
+        atol = 1e-7 * max(1.0, float(scale.max(initial=0.0)))
+        return bool(np.all(np.abs(self.A @ lam - b) <= atol + 1e-05 * scale))
 
 
 def default_held(bodies: Sequence[Body], fixed: Sequence[int] = ()) -> int:
