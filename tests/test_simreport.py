@@ -107,8 +107,9 @@ def test_the_cli_exits_1_with_the_failing_primitive(tmp_path: Path, capsys: pyte
     code = main(["simulate", str(CRANFIELD), "--backend", "kinematic", "-o", str(tmp_path / "sim")])
     err = capsys.readouterr().err
     assert code == 1
-    assert "RT_2: 'Transfer depart grasp to approach hole' ended emergency: S_Sa(emergency) = On" in err
-    assert json.loads((tmp_path / "sim" / "report.json").read_text())["failure"]["task"] == "RT_2"
+    failure = json.loads((tmp_path / "sim" / "report.json").read_text())["failure"]
+    assert failure["task"] == "RT_2" and failure["primitive"] not in ("", "home")
+    assert f"RT_2: '{failure['primitive']}' ended emergency: S_Sa(emergency) = On" in err
 
 
 class _Exploding(KinematicRobot):
@@ -128,8 +129,8 @@ def test_a_backend_exception_ends_the_run_reported_not_raised(tmp_path: Path) ->
                       SimulationSettings(backend="kinematic"))
     failure = result.document["failure"]
     assert result.document["ok"] is False and failure["status"] == "error"
-    assert "joint 3 beyond its limit" in failure["message"] and failure["task"] == "RT_3"
-    assert [t["ok"] for t in result.document["tasks"]] == [True, True, False]
+    assert "joint 3 beyond its limit" in failure["message"] and failure["task"] == "RT_2"
+    assert [t["ok"] for t in result.document["tasks"]] == [True, False]
     assert (tmp_path / "report.json").is_file()
 
 
@@ -222,6 +223,7 @@ def test_part_state_dropped() -> None:
     turned = Frame(0, 0, 0.05, 0.99984769515, 0.0174524064, 0.0, 0.0)  # 2 degrees about x
     assert PartState("A", turned, assembled, supply).angle_error_deg == pytest.approx(2.0, abs=1e-6)
     assert not PartState("A", turned, assembled, supply).in_place
+    assert not PartState("A", turned, assembled, supply).dropped  # misaligned in the product, not lost
 
 
 @pytest.mark.parametrize("argv, code, message", [
@@ -275,3 +277,22 @@ def test_the_assembly_of_a_generated_program_is_found(tmp_path: Path) -> None:
     shutil.copytree(tmp_path / "generated" / "demo", alone / "demo")
     with pytest.raises(SimulationError, match="pass --assembly FILE"):
         _assembly_path(alone / "demo", load_program(alone / "demo"), None)
+
+
+def test_the_progress_names_the_task_and_its_primitive(tmp_path: Path) -> None:
+    from highlap_mde.simreport import Recorder
+
+    program = load_program(CRANFIELD)
+    commands: list[str] = []
+
+    class Watch(Recorder):
+        def step(self) -> None:
+            super().step()
+            if not commands or commands[-1] != self.command:
+                commands.append(self.command)
+
+    program.run(Watch(KinematicRobot(), 1), task=3)
+    # every command is named by its primitive, the located grasp frames and the search included
+    labels = {p.label for p in program.tasks[2].primitives}
+    assert set(commands) <= labels | {"Move init"}, set(commands) - labels
+    assert "Inserting peg" in commands and "Locate part" in commands

@@ -179,7 +179,7 @@ PRIMITIVES = (
     #    guard_overtravel beyond the place, compliant in tilt so the faces settle flat.
     Primitive(
         "Transfer approach place to place (guarded)",
-        Move("place_guard", FRAMES["place_guard"]),
+        Move("place_guard", FRAMES["place_guard"], speed=0.02),
         sensors=("Ip", "Ep", "Ig", "Ef", "St"),
         start=all_of(
             Ip("gripper") == frame("approach_place"),

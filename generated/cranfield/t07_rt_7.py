@@ -188,7 +188,7 @@ PRIMITIVES = (
     #    failure.
     Primitive(
         "Transfer approach hole to hole (first contact)",
-        Move("assembly", FRAMES["assembly"]),
+        Move("assembly", FRAMES["assembly"], speed=0.02),
         sensors=("Ip", "Ep", "Ig", "Ef", "St"),
         start=all_of(
             Ip("gripper") == frame("approach_hole_tilt"),
@@ -208,7 +208,7 @@ PRIMITIVES = (
     #    (all n engage together).
     Primitive(
         "Align pegs",
-        HybridMove("hole", FRAMES["hole"], wrench=(0.0, 0.0, 10.0, 0.0, 0.0, 0.0)),
+        HybridMove("hole", FRAMES["hole"], speed=0.02, wrench=(0.0, 0.0, 10.0, 0.0, 0.0, 0.0)),
         sensors=("Ep", "Ig", "Ef", "Ip", "St"),
         start=all_of(
             Ep("peg") == "interrupt",
@@ -229,7 +229,7 @@ PRIMITIVES = (
     #    in tilt about the tip.
     Primitive(
         "Inserting pegs",
-        HybridMove("assembly", FRAMES["assembly"]),
+        HybridMove("assembly", FRAMES["assembly"], speed=0.02),
         sensors=("Ep", "Ig", "Ef", "Ip", "St"),
         start=all_of(
             Ep("peg") == "interrupt",

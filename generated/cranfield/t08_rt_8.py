@@ -188,7 +188,7 @@ PRIMITIVES = (
     #    Then: inserting when the tip is below the entry, else departing.
     Primitive(
         "Transfer approach hole to hole (approaching)",
-        Move("assembly", FRAMES["assembly"]),
+        Move("assembly", FRAMES["assembly"], speed=0.02),
         sensors=("Ip", "Ep", "Ig", "Ef"),
         start=all_of(
             Ip("gripper") == frame("approach_hole_tilt"),
@@ -245,7 +245,7 @@ PRIMITIVES = (
     #    straightens into the hole.
     Primitive(
         "Inserting peg",
-        HybridMove("assembly", FRAMES["assembly"]),
+        HybridMove("assembly", FRAMES["assembly"], speed=0.02),
         sensors=("Ep", "Ig", "Ef", "Ip"),
         start=all_of(
             Ep("peg") == "interrupt",

@@ -47,7 +47,8 @@ class TaskTrace:
 
 @dataclass(frozen=True)
 class Activity:
-    """What the robot is doing now, for a progress line: the task, the last command, sim time (s), |F| (N)."""
+    """What the robot is doing now, for a progress line: the task, the primitive of the last
+    command (its label), sim time (s), |F| (N)."""
 
     task: str
     task_type: str
@@ -116,24 +117,24 @@ class Recorder:
         return self.robot.read()
 
     def move(self, target: Frame, speed: float) -> None:
-        self.command = f"Move {self._name_of(target)}"
+        self.command = self._label("Move", self._name_of(target))
         self.robot.move(target, speed)
 
     def hybrid_move(self, target: Frame, speed: float, centre_of_compliance: Frame,
                     compliance_frame: Frame, free_axes: tuple[str, ...], wrench: tuple[float, ...]) -> None:
-        self.command = f"HybridMove {self._name_of(target)}"
+        self.command = self._label("HybridMove", self._name_of(target))
         self.robot.hybrid_move(target, speed, centre_of_compliance, compliance_frame, free_axes, wrench)
 
     def operate_tool(self, on: bool) -> None:
-        self.command = f"OperateTool({'on' if on else 'off'})"
+        self.command = self._label("OperateTool", "on" if on else "off")
         self.robot.operate_tool(on)
 
     def change_tool(self, tool: str) -> None:
-        self.command = f"ChangeTool({tool})"
+        self.command = self._label("ChangeTool", tool)
         self.robot.change_tool(tool)
 
     def locate_object(self, name: str) -> Frame | None:
-        self.command = f"LocateObject({name})"
+        self.command = self._label("LocateObject", name)
         return self.robot.locate_object(name)
 
     def step(self) -> None:
@@ -146,15 +147,27 @@ class Recorder:
         if self.on_step is not None:
             self.on_step(self)
 
+    def _label(self, kind: str, argument: str) -> str:
+        """The label of the current task's primitive with this action (the first that fits),
+        else the action itself: what a progress line shows."""
+        trace = self.current
+        for p in trace.task.primitives if trace is not None else ():
+            if p.action.kind == kind and p.action.argument == argument:
+                return p.label
+        return f"{kind} {argument}"
+
     def _name_of(self, target: Frame) -> str:
-        """The task frame a commanded target is (shifted search frames are named as the search)."""
+        """The task frame a commanded target is: the nearest within 5 mm and 0.1 rad (a frame
+        the runtime moved to a located part or along the search), else ``hole_next``."""
         trace = self.current
         if trace is None:
             return ""
-        for name, f in trace.task.frames.items():
-            if f.distance(target) < 1e-9 and f.angle(target) < 1e-9:
-                return name
-        return "hole_next"
+        best, name = 0.005, "hole_next"
+        for key, f in trace.task.frames.items():
+            d = f.distance(target)
+            if d <= best and f.angle(target) <= 0.1:
+                best, name = d, key
+        return name
 
 
 def primitive_spans(trace: TaskTrace, report: TaskReport) -> list[tuple[int, int]] | None:

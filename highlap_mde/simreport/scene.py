@@ -18,7 +18,7 @@ __all__ = ["PartState", "Scene", "POSITION_TOLERANCE_MM", "ANGLE_TOLERANCE_DEG",
 #: a part is in place when its base frame is within these of its assembled pose
 POSITION_TOLERANCE_MM = 1.0
 ANGLE_TOLERANCE_DEG = 1.0
-#: a part not in place that lies farther than this from its supply pose was lost on the way (dropped)
+#: a part not in place that lies farther than this from its supply and its assembled pose was lost (dropped)
 DROP_DISTANCE_MM = 5.0
 
 
@@ -50,10 +50,12 @@ class PartState:
 
     @property
     def dropped(self) -> bool:
-        """The part left its supply place, is not held and did not arrive in its assembled pose."""
+        """The part is not held and lies far (``DROP_DISTANCE_MM``) both from where it was
+        supplied and from its assembled pose: it was lost on the way (a part merely
+        misaligned in the product is not in place, but not dropped)."""
         if self.in_place or self.supply is None or self.held:
             return False
-        return self.pose.distance(self.supply) * 1000.0 > DROP_DISTANCE_MM
+        return min(self.pose.distance(self.supply), self.pose.distance(self.assembled)) * 1000.0 > DROP_DISTANCE_MM
 
 
 @runtime_checkable
