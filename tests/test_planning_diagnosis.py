@@ -59,3 +59,28 @@ def test_the_failing_cuts_nearest_the_root_come_first(tmp_path: Path, capsys: py
     assert "it hits Plate along +z, -z" in messages[1]
     # then the node the block's removal leaves: the rivet in the plate
     assert any(m.startswith("cannot separate {Rivet} from {Plate} (in {Plate, Rivet})") for m in messages[2:])
+
+
+def test_a_cut_the_hierarchy_forbids_names_the_subassembly() -> None:
+    from test_planning_plan import synthetic
+
+    from highlap_mde.model.metamodel import metamodel
+    from highlap_mde.planning.planner import run_planner
+
+    A = metamodel().assembly
+    asm = synthetic(3, [(0, 1), (1, 2)])  # P0 - P1 - P2 in a row
+    p0, p1, p2 = asm.components
+    ends = A.Subassembly(name="ends")
+    ends.components.extend([p0, p2])  # the two ends first: impossible, they do not touch
+    root = A.Subassembly(name="all")
+    root.components.append(p1)
+    root.children.append(ends)
+    asm.hierarchy = root
+    result = run_planner(asm)
+    assert result.plans == []
+    messages = [d.message for d in result.infeasible]
+    assert messages[1:] == [
+        "cannot separate {P0} from {P1, P2}: the cut splits the subassembly 'ends' of the model's hierarchy (H): "
+        "its parts must be assembled together first; relations: P0-P1 (P0.f0_1 against P1.f1_0)",
+        "cannot separate {P0, P1} from {P2}: the cut splits the subassembly 'ends' of the model's hierarchy (H): "
+        "its parts must be assembled together first; relations: P1-P2 (P1.f1_2 against P2.f2_1)"]

@@ -74,7 +74,10 @@ def _why(ctx: Any, rejection: Any) -> str:
     moving, other = ctx.graph.label(rejection.active), ctx.graph.label(rejection.passive)
     reason = rejection.reason
     if reason == "hierarchy":
-        return "the cut splits a subassembly of the model's hierarchy (H)"
+        split = [name or ctx.graph.label(g) for g, name in zip(ctx.hierarchy, ctx.hierarchy_names, strict=True)
+                 if not all(ctx.allowed_by(half, g) for half in (rejection.active, rejection.passive))]
+        return (f"the cut splits the subassembly {', '.join(repr(n) for n in split)} of the model's hierarchy (H): "
+                f"its parts must be assembled together first")
     if reason == "fixed":
         fixed = ctx.graph.label(ctx.fixed & rejection.parent)
         return f"both halves hold a fixed part ({fixed}): neither can move"

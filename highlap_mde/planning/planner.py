@@ -188,6 +188,8 @@ class _Context:
                                          "sweep_tests": 0, "lds_computed": 0, "lds_shared": 0}
         self.timings: dict[str, float] = {"contacts": 0.0, "geometry": 0.0, "lds": 0.0, "sweeps": 0.0,
                                           "stability": 0.0, "enumeration": 0.0, "search": 0.0}
+        #: the subassemblies of H (masks) and their names, in the same order
+        self.hierarchy_names: list[str] = []
         self.hierarchy = self._hierarchy_groups()
 
     # ------------------------------------------------------------------ hierarchy
@@ -204,6 +206,7 @@ class _Context:
                 mask |= walk(child)
             if mask:
                 groups.append(mask)
+                self.hierarchy_names.append(str(sub.name or ""))
             return mask
 
         if root is not None:
@@ -212,11 +215,13 @@ class _Context:
 
     def allowed(self, mask: int) -> bool:
         """The global constraint: every hierarchy group is inside, outside or around the node."""
-        for g in self.hierarchy:
-            inter = mask & g
-            if inter and inter != g and mask & ~g:
-                return False
-        return True
+        return all(self.allowed_by(mask, g) for g in self.hierarchy)
+
+    @staticmethod
+    def allowed_by(mask: int, group: int) -> bool:
+        """Whether the node ``mask`` is inside, outside or around the hierarchy group ``group``."""
+        inter = mask & group
+        return not (inter and inter != group and mask & ~group)
 
     # ------------------------------------------------------------------ geometry
     def geometry(self) -> None:
