@@ -420,3 +420,20 @@ def test_progress_lines_name_cuts_nodes_and_best_cost(motor, monkeypatch):
         lines: list[str] = []
         plan(motor[1], PlanOptions(best_only=best_only, progress=lines.append))
         assert lines and all(w in lines[-1] for w in words), lines
+
+
+def test_a_stopped_best_plan_search_states_its_gap(motor):
+    """At its limit of expanded subassemblies the search keeps a feasible plan and states a
+    proven optimality gap (the plan's cost less an admissible bound of the best cost)."""
+    from highlap_mde.planning import plan_with_result
+
+    cranfield = ModelSet().load(CRANFIELD)
+    exact, r_exact = plan_with_result(cranfield, PlanOptions(best_only=True))
+    stopped, r_stopped = plan_with_result(cranfield, PlanOptions(best_only=True, search_limit=2))
+    assert r_exact.stats["exact"] and r_exact.stats["optimality_gap"] == 0.0
+    assert not r_stopped.stats["exact"]
+    best, found = exact.plans[0].totalCost, stopped.plans[0].totalCost
+    lower = r_stopped.stats["lower_bound"]
+    assert lower <= best + 1e-12 <= found + 2e-12
+    assert r_stopped.stats["optimality_gap"] == pytest.approx(found - lower, abs=1e-9)
+    assert len(stopped.plans[0].hyperarcs) == len(cranfield.components) - 1

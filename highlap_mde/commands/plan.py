@@ -155,6 +155,9 @@ def run(args: argparse.Namespace, log: Log) -> Outcome:
         "hyperarcs": len(graph.hyperarcs),
         "plans": None if graph.planCount is None else int(graph.planCount),
         "mode": result.stats.get("mode", "full"),
+        # the best-plan search: proven best (gap 0), or the gap to its proven lower bound
+        "exact": result.stats.get("exact", True),
+        "optimality_gap": result.stats.get("optimality_gap", 0.0),
         "seconds": round(seconds, 4),
         "timings": {k: round(v, 4) for k, v in result.timings.items()},
         "weights": result.weights,
@@ -168,6 +171,10 @@ def run(args: argparse.Namespace, log: Log) -> Outcome:
     counted = f"{graph.planCount} plans" if graph.planCount is not None else "plans not counted (best plan only)"
     lines.append(f"{model}: {len(graph.nodes)} nodes, {len(graph.hyperarcs)} hyperarcs, {counted} "
                  f"in {seconds:.2f} s; best plan cost {best.totalCost:.5f}:")
+    if not result.stats.get("exact", True):
+        lines.append(f"  (the search stopped at its limit of subassemblies: this plan is at most "
+                     f"{result.stats['optimality_gap']:.5f} above the best, whose cost is at least "
+                     f"{result.stats['lower_bound']:.5f})")
     for k, step in enumerate(best_plan, start=1):
         lines.append("  " + plan_step_text(k, step["active"], step["passive"], step["lds"], step["depart"],
                                            step["stability"]))

@@ -72,6 +72,9 @@ class PlanOptions:
 
     connectivity_only: bool = False
     best_only: bool | None = None
+    #: the best-plan search stops after expanding this many subassemblies and keeps the
+    #: first plan it then finds, with its proven optimality gap (None: no limit)
+    search_limit: int | None = 200_000
     weights: Mapping[str, float] | None = None
     k_best: int = 1
     stable_only: bool = False
@@ -591,7 +594,7 @@ def _best_only(ctx: _Context, warnings: list[Any], t_start: float) -> PlanResult
     if any(w < 0 for w in ctx.weights.values()):
         raise PlanningError("the best-plan search needs non-negative cost weights; plan the full graph instead")
     t0 = time.perf_counter()
-    search = TopDown(ctx, _model_order, progress=ctx.options.progress)
+    search = TopDown(ctx, _model_order, progress=ctx.options.progress, limit=ctx.options.search_limit)
     found = search.plan()
     root = ctx.graph.full
     enum = Enumeration(root=root, nodes=[root])
@@ -621,9 +624,12 @@ def _best_only(ctx: _Context, warnings: list[Any], t_start: float) -> PlanResult
         - ctx.timings["stability"]
     ctx.timings["total"] = time.perf_counter() - t_start
     st = search.stats
+    gap = None
+    if plans:
+        gap = 0.0 if st.exact else max(0.0, plans[0].cost - (st.lower_bound or 0.0))
     stats = {"mode": "best-only", "subassemblies": st.expanded, "cuts_examined": st.cuts_listed,
-             "cuts_evaluated": st.cuts_evaluated, "cuts_pruned": st.cuts_pruned, "exact": True,
-             "optimality_gap": 0.0, "plans_counted": False, **ctx.counters}
+             "cuts_evaluated": st.cuts_evaluated, "cuts_pruned": st.cuts_pruned, "exact": st.exact,
+             "lower_bound": st.lower_bound, "optimality_gap": gap, "plans_counted": False, **ctx.counters}
     infeasible: list[Any] = []
     if not plans:
         from highlap_mde.planning.diagnosis import explain_infeasible

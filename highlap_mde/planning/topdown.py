@@ -66,15 +66,19 @@ class TopDownStats:
     cuts_evaluated: int = 0
     cuts_pruned: int = 0
     seconds: float = 0.0
+    #: whether the plan is proven best; else ``lower_bound`` is a proven bound of the best cost
+    exact: bool = True
+    lower_bound: float | None = None
 
 
 class TopDown:
     """The search over one planner context (``planner._Context``)."""
 
     def __init__(self, ctx: Any, tie_key: Callable[[Any], Any],
-                 progress: Callable[[str], None] | None = None) -> None:
+                 progress: Callable[[str], None] | None = None, limit: int | None = None) -> None:
         self.ctx = ctx
         self.tie_key = tie_key
+        self.limit = limit
         self.progress = progress
         self.n = len(ctx.components)
         w = ctx.weights
@@ -88,6 +92,7 @@ class TopDown:
         self._arcs: dict[tuple[int, int], Any] = {}
         self._cheap: list[tuple[int, int, float]] | None = None
         self.stats = TopDownStats()
+        self._greedy_memo: dict[int, tuple[float, list[Any]] | None] = {}
         self._t0 = time.perf_counter()
         self._last = self._t0
         self.best_root: float = math.inf
@@ -174,6 +179,8 @@ class TopDown:
             out = [(bound, k, a, b) for bound, _, k, a, b in ranked]
             self._cuts[mask] = out
             self.stats.expanded += 1
+            if self.limit is not None and self.stats.expanded > self.limit:
+                raise _Stopped
             self._tick()
         return out
 
@@ -299,11 +306,23 @@ class TopDown:
 
     def plan(self) -> tuple[float, list[Any]] | None:
         """(best cost, the arcs of the best plan, parents before children), or None when
-        the product cannot be assembled."""
+        the product cannot be assembled. When the search reaches its ``limit`` of expanded
+        subassemblies it returns the first feasible plan a greedy descent finds instead,
+        with ``stats.exact`` false and ``stats.lower_bound`` the admissible bound of the
+        product: the optimality gap is at most the difference."""
         root = self.ctx.graph.full
-        value = self.solve(root, math.inf)
+        try:
+            value = self.solve(root, math.inf)
+        except _Stopped:
+            self.limit = None
+            self.stats.exact = False
+            self.stats.lower_bound = max(self.h(root), self.lower.get(root, 0.0))
+            found = self._greedy(root)
+            self.stats.seconds = time.perf_counter() - self._t0
+            return found
         if not math.isfinite(value):
             return None
+        self.stats.lower_bound = value
         arcs: list[Any] = []
         todo = [root]
         while todo:
@@ -315,6 +334,34 @@ class TopDown:
             todo += [arc.passive, arc.active]
         self.stats.seconds = time.perf_counter() - self._t0
         return value, arcs
+
+    def _greedy(self, mask: int) -> tuple[float, list[Any]] | None:
+        """A feasible plan of ``mask`` (cost, arcs parents first): at each subassembly the
+        cut of least bound whose halves can be assembled, depth first."""
+        if popcount(mask) == 1:
+            return 0.0, []
+        known = self._greedy_memo.get(mask)
+        if known is not None or mask in self._greedy_memo:
+            return known
+        self._greedy_memo[mask] = None  # on the way: no cycle (halves are smaller anyway)
+        result = None
+        options = []
+        for _, k, a, b in self.cuts(mask):
+            arc = self.arc(mask, a, b)
+            if arc is not None:
+                options.append((arc.cost + self.h(arc.active) + self.h(arc.passive), k, arc))
+        for _, _, arc in sorted(options, key=lambda o: (o[0], o[1])):
+            act = self._greedy(arc.active)
+            pas = self._greedy(arc.passive) if act is not None else None
+            if act is not None and pas is not None:
+                result = (self.ctx.node_cost(mask) + (arc.cost + act[0] + pas[0]), [arc, *act[1], *pas[1]])
+                break
+        self._greedy_memo[mask] = result
+        return result
+
+
+class _Stopped(Exception):
+    """The search expanded as many subassemblies as it was allowed."""
 
 
 def _tie_bound(a: int, b: int, fixed: int) -> int:
