@@ -116,3 +116,19 @@ def test_hand_written_primitives_of_a_task_the_plan_lost_are_orphaned(tmp_path: 
     assert kept.name == "slide.tasks.xmi.orphaned" and kept.read_text() == edited
     assert "has hand-written primitives but the plan has no such task any more" in captured.err
     assert "Orphaned hand-written primitives" in (out / "slide.tasks.md").read_text()
+
+
+def test_hand_written_primitives_survive_a_plan_whose_hyperarcs_changed(tmp_path: Path,
+                                                                       capsys: pytest.CaptureFixture[str]) -> None:
+    _decompose(CORNER, tmp_path / "corner", capsys)
+    out = tmp_path / "slide"
+    _decompose(SLIDE, out, capsys)
+    tasks = out / "slide.tasks.xmi"
+    text = tasks.read_text().replace("    <hyperarc ", _hand_written(tmp_path / "corner" / "corner.tasks.xmi")
+                                     + "    <hyperarc ", 1)
+    tasks.write_text(text.replace('slide.andor.xmi#hyperarc1"', 'slide.andor.xmi#hyperarc99"'))  # a trace link gone
+    assert main(["validate", str(tasks)]) == 1  # the previous model no longer loads as it is
+    capsys.readouterr()
+    doc = _decompose(SLIDE, out, capsys)
+    assert doc["handwritten"] == ["RT_1"] and len(doc["tasks"][0]["primitives"]) > 5
+    assert sorted(p.name for p in out.iterdir() if p.name.startswith(".")) == []  # no temporary file left

@@ -46,6 +46,8 @@ def run(args: argparse.Namespace, log: Log) -> Outcome:
     kept_orphans = free_name(previous_file.with_name(previous_file.name + ".orphaned")) if orphaned else None
     for t in carried.orphaned:
         file, line, path = location(t)
+        if Path(file).name != previous_file.name:  # read without its plan links: lines moved
+            file, line = str(previous_file), 0
         diagnostics.append(Diagnostic(file, line, "warning",
                                       f"{t.name} ({', '.join(c.name for c in t.active)} -> "
                                       f"{', '.join(c.name for c in t.passive)}) has hand-written primitives but the "
@@ -88,9 +90,40 @@ def _previous(path: Path) -> Any:
     except HighlapError as exc:
         if not _has_handwritten_text(path):
             return None
+        untraced = _without_plan_links(path)  # e.g. its hyperarcs are gone from a plan made anew
+        if untraced is not None:
+            return untraced
         raise TransformError(f"the previous task model {path} holds hand-written primitives but cannot be read "
                              f"({exc.message}); fix it, or move it away to start afresh", str(path), exc.line,
                              diagnostics=exc.diagnostics) from exc
+
+
+def _without_plan_links(path: Path) -> Any:
+    """The task model in ``path`` loaded without its trace links into the plan (``plan``
+    and each task's ``hyperarc``), which a re-plan may have invalidated and which carrying
+    primitives over does not need; None when it still does not load."""
+    import os
+    import tempfile
+
+    from lxml import etree
+
+    try:
+        tree = etree.parse(str(path))
+    except (OSError, etree.XMLSyntaxError):
+        return None
+    root = tree.getroot()
+    for link in [*root.findall("plan"), *root.findall("tasks/hyperarc")]:
+        link.getparent().remove(link)
+    # beside the original, so that its relative references still resolve; removed at once
+    fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".xmi", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(etree.tostring(tree, xml_declaration=True, encoding="UTF-8"))
+        return ModelSet().load(name, expected="task.TaskProgram")
+    except HighlapError:
+        return None
+    finally:
+        os.unlink(name)
 
 
 def _has_handwritten_text(path: Path) -> bool:
