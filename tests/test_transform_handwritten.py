@@ -45,6 +45,18 @@ def _hand_written(corner_tasks: Path) -> str:
     return re.sub(r"\s*<template href=\"[^\"]*\"/>", "", "".join(parts))
 
 
+def _completed_by_hand(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> tuple[dict, Path, str]:
+    """The slide decomposed into ``tmp_path/slide`` (its task unclassified), then completed
+    by hand in its task model: (the corner's decompose document, that task model, its text)."""
+    corner = _decompose(CORNER, tmp_path / "corner", capsys)
+    _decompose(SLIDE, tmp_path / "slide", capsys)
+    tasks = tmp_path / "slide" / "slide.tasks.xmi"
+    edited = tasks.read_text().replace("    <hyperarc ", _hand_written(tmp_path / "corner" / "corner.tasks.xmi")
+                                       + "    <hyperarc ", 1)
+    tasks.write_text(edited)
+    return corner, tasks, edited
+
+
 def test_without_hand_written_primitives_generate_refuses(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     doc = _decompose(SLIDE, tmp_path, capsys)
     assert doc["tasks"][0]["type"] == "unclassified" and doc["tasks"][0]["primitives"] == []
@@ -65,13 +77,8 @@ def test_a_task_without_primitives_is_never_reported_as_done() -> None:
 
 
 def test_hand_written_primitives_are_kept_generated_and_run(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    corner = _decompose(CORNER, tmp_path / "corner", capsys)
-    out = tmp_path / "slide"
-    _decompose(SLIDE, out, capsys)
-    tasks = out / "slide.tasks.xmi"
-    text = tasks.read_text()
-    tasks.write_text(text.replace("    <hyperarc ", _hand_written(tmp_path / "corner" / "corner.tasks.xmi")
-                                  + "    <hyperarc ", 1))
+    corner, tasks, _ = _completed_by_hand(tmp_path, capsys)
+    out = tasks.parent
     assert main(["validate", str(tasks)]) == 0
     capsys.readouterr()
     # decompose again (the plan is made anew): the hand-written primitives stay, marked so
@@ -96,13 +103,8 @@ def test_hand_written_primitives_are_kept_generated_and_run(tmp_path: Path, caps
 
 def test_hand_written_primitives_of_a_task_the_plan_lost_are_orphaned(tmp_path: Path,
                                                                       capsys: pytest.CaptureFixture[str]) -> None:
-    _decompose(CORNER, tmp_path / "corner", capsys)
-    out = tmp_path / "slide"
-    _decompose(SLIDE, out, capsys)
-    tasks = out / "slide.tasks.xmi"
-    edited = tasks.read_text().replace("    <hyperarc ", _hand_written(tmp_path / "corner" / "corner.tasks.xmi")
-                                       + "    <hyperarc ", 1)
-    tasks.write_text(edited)
+    _, tasks, edited = _completed_by_hand(tmp_path, capsys)
+    out = tasks.parent
     # the plan changes: the block is now the passive part (the model's roles swapped)
     swapped = tmp_path / "slide.assembly.xmi"
     swapped.write_text(SLIDE.read_text().replace('fixed="true"', 'fixed="false"', 1)
@@ -120,12 +122,8 @@ def test_hand_written_primitives_of_a_task_the_plan_lost_are_orphaned(tmp_path: 
 
 def test_hand_written_primitives_survive_a_plan_whose_hyperarcs_changed(tmp_path: Path,
                                                                        capsys: pytest.CaptureFixture[str]) -> None:
-    _decompose(CORNER, tmp_path / "corner", capsys)
-    out = tmp_path / "slide"
-    _decompose(SLIDE, out, capsys)
-    tasks = out / "slide.tasks.xmi"
-    text = tasks.read_text().replace("    <hyperarc ", _hand_written(tmp_path / "corner" / "corner.tasks.xmi")
-                                     + "    <hyperarc ", 1)
+    _, tasks, text = _completed_by_hand(tmp_path, capsys)
+    out = tasks.parent
     tasks.write_text(text.replace('slide.andor.xmi#hyperarc1"', 'slide.andor.xmi#hyperarc99"'))  # a trace link gone
     assert main(["validate", str(tasks)]) == 1  # the previous model no longer loads as it is
     capsys.readouterr()
