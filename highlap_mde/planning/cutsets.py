@@ -246,17 +246,8 @@ def enumerate_nodes(
         found = cuts(graph, node)
         result.examined += len(found)
         if accept is None and allowed is None:  # connectivity only: every connected cut is kept
-            accepted: list[Cut] = []
-            add = accepted.append
-            for a, b in found:
-                add(Cut(node, a, b, True))
-                if a not in seen:
-                    seen.add(a)
-                    queue.append(a)
-                if b not in seen:
-                    seen.add(b)
-                    queue.append(b)
-            kept: list[tuple[int, int]] = []
+            kept = found
+            accepted = [Cut(node, a, b, True) for a, b in found]
         else:
             kept, accepted = [], []
             for a, b in found:
