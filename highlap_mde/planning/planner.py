@@ -185,10 +185,11 @@ class _Context:
         self.checker: Any = None
         #: the rejected cuts of each node (by parent mask), for the error of an infeasible model
         self.rejections: dict[int, list[Rejection]] = {}
-        #: what was computed: stability analyses and their linear programmes, sweep tests,
-        #: local depart spaces (computed, and found by the normals of another cut)
-        self.counters: dict[str, int] = {"stability_analyses": 0, "lp_solves": 0, "equilibria": 0,
-                                         "sweep_tests": 0, "lds_computed": 0, "lds_shared": 0}
+        #: what was computed: stability analyses and their linear programmes (and how often an
+        #: analysis was asked for again: cache hits), sweep tests, local depart spaces
+        #: (computed, and found by the normals of another cut: cache hits)
+        self.counters: dict[str, int] = {"stability_analyses": 0, "lp_solves": 0, "stability_reused": 0,
+                                         "equilibria": 0, "sweep_tests": 0, "lds_computed": 0, "lds_shared": 0}
         self.timings: dict[str, float] = {"contacts": 0.0, "geometry": 0.0, "lds": 0.0, "sweeps": 0.0,
                                           "stability": 0.0, "enumeration": 0.0, "search": 0.0}
         #: the subassemblies of H (masks) and their names, in the same order
@@ -330,6 +331,8 @@ class _Context:
             self.counters["stability_analyses"] += 1
             self.counters["lp_solves"] += res.solves
             self.timings["stability"] += time.perf_counter() - t0
+        else:
+            self.counters["stability_reused"] += 1
         return res
 
     def stable_in(self, mask: int, down: np.ndarray) -> bool:
