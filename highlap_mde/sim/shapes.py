@@ -1,0 +1,302 @@
+"""Collision shapes for the simulator, built from a component's CSG solid.
+
+Units are metres; every piece is placed in the component's base frame B_i.
+
+The planner's exact convex decomposition (``geometry``) keeps every hole open but
+gives hundreds of pieces per part, and contact count is what a physics step costs
+(``docs/simulation.md``). Here the pieces are built for the simulator instead:
+
+* a ``Box`` or ``Cylinder`` is one primitive piece (pybullet ``GEOM_BOX`` /
+  ``GEOM_CYLINDER``, which keep their outer size under the collision margin);
+* a ``Union`` is the pieces of its operands (overlaps inside one rigid body do not
+  matter to the contact solver);
+* a ``Difference`` of a box and cylinders parallel to one of its axes (plates with
+  holes and counterbores) becomes boxes: the plate is cut into z layers at every
+  cylinder end; each hole axis owns a square *cell*; outside the cells the plate is
+  a few merged boxes, and inside a cell each layer with a hole is a **ring of N box
+  tiles** whose inner faces lie exactly at the hole's radius (their planes are the
+  edges of a regular N-gon circumscribed about the hole). A shaft of radius r_s in a
+  hole of radius r_h therefore keeps the model's radial clearance r_h - r_s toward
+  every face and at most r_h / cos(pi / N) - r_s toward a corner of the N-gon;
+* anything else falls back to the exact convex decomposition (``mesh`` pieces).
+
+Mass properties never come from the pieces: :func:`mass_properties` integrates
+the exact solid mesh.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from highlap_mde.geometry.csg import component_mesh, convex_pieces
+from highlap_mde.model.frames import rot_to_quat, to_matrix
+
+__all__ = ["Piece", "MassProperties", "sim_pieces", "mass_properties", "ring_tiles", "hole_tiles_extra_mm"]
+
+
+@dataclass(frozen=True)
+class Piece:
+    """One convex collision piece in the component's base frame.
+
+    ``kind`` is ``box`` (``size`` = half extents), ``cylinder`` (``size`` =
+    (radius, length), axis along the piece's z) or ``mesh`` (``vertices`` of a convex
+    hull); ``pose`` is the 4x4 placement of the piece in the base frame (m).
+    """
+
+    kind: str
+    size: tuple[float, ...]
+    pose: np.ndarray
+    vertices: np.ndarray | None = None
+
+    @property
+    def position(self) -> tuple[float, float, float]:
+        p = self.pose[:3, 3]
+        return (float(p[0]), float(p[1]), float(p[2]))
+
+    @property
+    def quaternion_xyzw(self) -> tuple[float, float, float, float]:
+        """The orientation in pybullet's (x, y, z, w) order."""
+        w, x, y, z = rot_to_quat(self.pose[:3, :3])
+        return (x, y, z, w)
+
+
+@dataclass(frozen=True)
+class MassProperties:
+    """Mass (kg), centre of mass (m, base frame), principal moments (kg m^2) and the
+    rotation whose columns are the principal axes (base frame)."""
+
+    mass: float
+    com: np.ndarray
+    principal: np.ndarray
+    axes: np.ndarray
+
+
+def hole_tiles_extra_mm(radius: float, n: int) -> float:
+    """How much farther (mm) a corner of the N-gon of tiles lies than the hole's radius."""
+    return 1000.0 * radius * (1.0 / math.cos(math.pi / n) - 1.0)
+
+
+def _solid_matrix(solid: Any) -> np.ndarray:
+    return to_matrix(solid.frame) if solid.frame is not None else np.eye(4)
+
+
+def _kind(solid: Any) -> str:
+    return str(solid.eClass.name)
+
+
+def sim_pieces(component: Any, tiles: int = 16) -> list[Piece]:
+    """The simulator's collision pieces of ``component`` (base frame), ``tiles``
+    boxes per hole ring (a multiple of 4, at least 8)."""
+    if tiles < 8 or tiles % 4:
+        raise ValueError(f"hole rings need a multiple of 4 tiles, at least 8 (got {tiles})")
+    pieces = _pieces(component.solid, np.eye(4), tiles)
+    if pieces is None:
+        return [Piece("mesh", (), np.eye(4), np.asarray(m.vertices, float)) for m in convex_pieces(component, world=False)]
+    return pieces
+
+
+def _pieces(solid: Any, parent: np.ndarray, tiles: int) -> list[Piece] | None:
+    M = parent @ _solid_matrix(solid)
+    kind = _kind(solid)
+    if kind == "Box":
+        return [Piece("box", (solid.sx / 2, solid.sy / 2, solid.sz / 2), M)]
+    if kind == "Cylinder":
+        return [Piece("cylinder", (solid.radius, solid.length), M)]
+    if kind == "Union":
+        out: list[Piece] = []
+        for op in solid.operands:
+            sub = _pieces(op, M, tiles)
+            if sub is None:
+                return None
+            out.extend(sub)
+        return out
+    if kind == "Difference":
+        return _plate(solid, M, tiles)
+    return None
+
+
+@dataclass
+class _Hole:
+    centre: tuple[float, float]
+    radius: float
+    lo: float
+    hi: float
+
+
+def _plate(solid: Any, M: np.ndarray, tiles: int) -> list[Piece] | None:
+    """A box minus cylinders parallel to one of its axes, as boxes (None: not that shape)."""
+    ops = list(solid.operands)
+    if not ops or _kind(ops[0]) != "Box" or any(_kind(c) != "Cylinder" for c in ops[1:]):
+        return None
+    box = ops[0]
+    B = _solid_matrix(box)  # box in the Difference's frame
+    half = np.array([box.sx / 2, box.sy / 2, box.sz / 2])
+    Binv = np.linalg.inv(B)
+    axis: int | None = None
+    holes: list[_Hole] = []
+    for cyl in ops[1:]:
+        C = Binv @ _solid_matrix(cyl)  # cylinder in box coordinates
+        d = C[:3, 2]
+        k = int(np.argmax(np.abs(d)))
+        if abs(abs(d[k]) - 1.0) > 1e-9 or (axis is not None and k != axis):
+            return None
+        axis = k
+        c = C[:3, 3]
+        u, v = (k + 1) % 3, (k + 2) % 3
+        lo, hi = c[k] - cyl.length / 2, c[k] + cyl.length / 2
+        lo, hi = max(lo, -half[k]), min(hi, half[k])
+        if hi <= lo:
+            continue
+        holes.append(_Hole((float(c[u]), float(c[v])), float(cyl.radius), float(lo), float(hi)))
+    if axis is None:
+        return [Piece("box", tuple(half), M @ B)]
+    k = axis
+    u, v = (k + 1) % 3, (k + 2) % 3  # a cyclic permutation: (u, v, w = k) stays right-handed
+    P = np.zeros((4, 4))  # plate coordinates (u, v, w) -> box coordinates
+    P[3, 3] = 1.0
+    P[u, 0] = P[v, 1] = P[k, 2] = 1.0
+    hu, hv, hw = half[u], half[v], half[k]
+    # group coaxial holes (a counterbore and its hole) into one cell
+    cells: dict[tuple[float, float], list[_Hole]] = {}
+    for h in holes:
+        key = (round(h.centre[0], 9), round(h.centre[1], 9))
+        cells.setdefault(key, []).append(h)
+    centres = list(cells)
+    sizes: dict[tuple[float, float], float] = {}
+    for c in centres:
+        rmax = max(h.radius for h in cells[c])
+        need = rmax * math.sqrt(2.0) / math.cos(math.pi / tiles)
+        room = min(hu - abs(c[0]), hv - abs(c[1]))
+        for o in centres:
+            if o != c:
+                room = min(room, max(abs(o[0] - c[0]), abs(o[1] - c[1])) / 2)
+        a = min(room, 2.0 * rmax)
+        if a < need - 1e-12:
+            return None  # a hole too close to an edge or to another hole for a ring of boxes
+        sizes[c] = a
+    out: list[Piece] = []
+    to_parent = M @ B @ P
+
+    def add_box(cu: float, cv: float, cw: float, su: float, sv: float, sw: float, angle: float = 0.0) -> None:
+        R = np.eye(4)
+        ca, sa = math.cos(angle), math.sin(angle)
+        R[:3, :3] = [[ca, -sa, 0.0], [sa, ca, 0.0], [0.0, 0.0, 1.0]]
+        R[:3, 3] = (cu, cv, cw)
+        out.append(Piece("box", (su, sv, sw), to_parent @ R))
+
+    # outside the cells: the plate's rectangle minus the cell squares, as merged boxes
+    for (u0, u1, v0, v1) in _rectangles((-hu, hu, -hv, hv), [(c[0] - sizes[c], c[0] + sizes[c],
+                                                                c[1] - sizes[c], c[1] + sizes[c]) for c in centres]):
+        add_box((u0 + u1) / 2, (v0 + v1) / 2, 0.0, (u1 - u0) / 2, (v1 - v0) / 2, hw)
+    # inside each cell: per layer, a solid square or a ring of tiles
+    for c in centres:
+        a = sizes[c]
+        cuts = sorted({-hw, hw, *[h.lo for h in cells[c]], *[h.hi for h in cells[c]]})
+        layers: list[tuple[float, float, float | None]] = []
+        for w0, w1 in zip(cuts, cuts[1:], strict=False):
+            if w1 - w0 <= 1e-12:
+                continue
+            mid = (w0 + w1) / 2
+            radius = max((h.radius for h in cells[c] if h.lo <= mid <= h.hi), default=None)
+            if layers and layers[-1][2] == radius:
+                layers[-1] = (layers[-1][0], w1, radius)
+            else:
+                layers.append((w0, w1, radius))
+        for w0, w1, radius in layers:
+            cw, sw = (w0 + w1) / 2, (w1 - w0) / 2
+            if radius is None:
+                add_box(c[0], c[1], cw, a, a, sw)
+                continue
+            for (du, dv, su, sv, angle) in ring_tiles(radius, a, tiles):
+                add_box(c[0] + du, c[1] + dv, cw, su, sv, sw, angle)
+    return out
+
+
+def ring_tiles(radius: float, a: float, n: int) -> list[tuple[float, float, float, float, float]]:
+    """The N boxes (centre u, v; half extents radial, tangential; angle of the radial
+    axis) that fill the square [-a, a]^2 outside the regular N-gon whose edges touch
+    the circle of ``radius``: four strips beyond the faces at 0, 90, 180, 270 degrees
+    and one box on each other face, covering the corners of the square [-r, r]^2."""
+    r = radius
+    tiles: list[tuple[float, float, float, float, float]] = [
+        ((r + a) / 2, 0.0, (a - r) / 2, a, 0.0),
+        (-(r + a) / 2, 0.0, (a - r) / 2, a, 0.0),
+        (0.0, (r + a) / 2, r, (a - r) / 2, 0.0),
+        (0.0, -(r + a) / 2, r, (a - r) / 2, 0.0),
+    ]
+    step = 2.0 * math.pi / n
+    for i in range(n):
+        theta = i * step
+        if i % (n // 4) == 0:
+            continue
+        # the farthest point of the square [-r, r]^2 inside this face's sector
+        angles = [theta - step / 2, theta + step / 2]
+        diag = math.pi / 4 + (math.pi / 2) * math.floor(theta / (math.pi / 2))
+        if angles[0] <= diag <= angles[1]:
+            angles.append(diag)
+        reach = max(r / max(abs(math.cos(p)), abs(math.sin(p))) for p in angles)
+        depth = reach - r
+        width = reach * math.tan(step / 2)
+        centre = r + depth / 2
+        tiles.append((centre * math.cos(theta), centre * math.sin(theta), depth / 2, width, theta))
+    return tiles
+
+
+def _rectangles(outer: tuple[float, float, float, float],
+                holes: list[tuple[float, float, float, float]]) -> list[tuple[float, float, float, float]]:
+    """``outer`` minus the axis-aligned ``holes`` (disjoint, inside it) as few
+    rectangles: a grid at every hole edge, cells merged along u, then equal strips
+    merged along v."""
+    u0, u1, v0, v1 = outer
+    us = sorted({u0, u1, *[h[0] for h in holes], *[h[1] for h in holes]})
+    vs = sorted({v0, v1, *[h[2] for h in holes], *[h[3] for h in holes]})
+
+    def free(a: float, b: float, c: float, d: float) -> bool:
+        mu, mv = (a + b) / 2, (c + d) / 2
+        return not any(h[0] <= mu <= h[1] and h[2] <= mv <= h[3] for h in holes)
+
+    rows: list[tuple[float, float, list[tuple[float, float]]]] = []
+    for c, d in zip(vs, vs[1:], strict=False):
+        runs: list[tuple[float, float]] = []
+        for a, b in zip(us, us[1:], strict=False):
+            if not free(a, b, c, d):
+                continue
+            if runs and abs(runs[-1][1] - a) < 1e-12:
+                runs[-1] = (runs[-1][0], b)
+            else:
+                runs.append((a, b))
+        rows.append((c, d, runs))
+    out: list[tuple[float, float, float, float]] = []
+    open_: dict[tuple[float, float], float] = {}
+    previous: list[tuple[float, float]] = []
+    for c, d, runs in rows:
+        for run in previous:
+            if run not in runs:
+                out.append((run[0], run[1], open_.pop(run), c))
+        for run in runs:
+            if run not in open_:
+                open_[run] = c
+        previous = runs
+    for run, start in open_.items():
+        out.append((run[0], run[1], start, v1))
+    return out
+
+
+def mass_properties(component: Any) -> MassProperties:
+    """Mass properties of ``component`` from its exact solid and the model's mass
+    (uniform density), in its base frame."""
+    mesh = component_mesh(component, world=False)
+    volume = float(mesh.volume)
+    if not volume > 0.0:
+        raise ValueError(f"component {component.name}: its solid has no volume")
+    mass = float(component.mass)
+    com = np.asarray(mesh.center_mass, float)
+    inertia = np.asarray(mesh.moment_inertia, float) * (mass / volume)  # trimesh: density 1, about the COM
+    values, vectors = np.linalg.eigh(inertia)
+    if np.linalg.det(vectors) < 0:
+        vectors[:, 0] = -vectors[:, 0]
+    return MassProperties(mass, com, values, vectors)

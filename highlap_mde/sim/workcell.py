@@ -1,0 +1,814 @@
+"""The pybullet workcell: a :class:`~highlap_mde.runtime.robot.Robot` with physics.
+
+Units: metres, radians, kilograms, newtons, seconds. Every pose is in the world
+frame of the workcell (the assembled product's frame, z up); a TCP pose has z out
+of the flange toward the part and y along the line on which the jaws close.
+
+The scene is built in code from the assembly model, the task specifications (the
+supply poses of the parts follow from each task's ``grasp`` and ``assembly`` /
+``place`` frames) and ``sim/workcell.json``; ``docs/simulation.md`` gives the
+control law, the sensor model and the measured accuracy. Poses of parts are set
+only while the start state is built (:class:`Workcell` constructor); once a task
+has begun nothing but contact forces moves a part.
+"""
+
+from __future__ import annotations
+
+import math
+import shutil
+import tempfile
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pybullet
+import pybullet_data
+from pybullet_utils.bullet_client import BulletClient
+
+from highlap_mde.geometry.csg import component_mesh
+from highlap_mde.model.frames import quat_to_rot, rot_to_quat, to_matrix
+from highlap_mde.runtime.geometry import TaskGeometry
+from highlap_mde.runtime.pose import Frame
+from highlap_mde.runtime.program import TaskSpec
+from highlap_mde.runtime.robot import Readings
+from highlap_mde.sim.config import load_config
+from highlap_mde.sim.shapes import mass_properties, sim_pieces
+from highlap_mde.sim.urdf import FINGER_JOINTS, PALM_LINK, SENSOR_JOINT, TCP_LINK, GripperSpec, arm_urdf, part_urdf
+
+__all__ = ["Workcell", "PartState", "supply_poses", "frame_matrix", "matrix_frame"]
+
+GRAVITY = 9.81
+
+
+def frame_matrix(f: Frame) -> np.ndarray:
+    """A runtime :class:`Frame` as a 4x4 matrix."""
+    M = np.eye(4)
+    M[:3, :3] = quat_to_rot(f.qw, f.qx, f.qy, f.qz)
+    M[:3, 3] = f.position
+    return M
+
+
+def matrix_frame(M: np.ndarray) -> Frame:
+    qw, qx, qy, qz = rot_to_quat(M[:3, :3])
+    return Frame(float(M[0, 3]), float(M[1, 3]), float(M[2, 3]), qw, qx, qy, qz)
+
+
+def _pq(M: np.ndarray) -> tuple[list[float], list[float]]:
+    """Position and pybullet (x, y, z, w) quaternion of a matrix."""
+    qw, qx, qy, qz = rot_to_quat(M[:3, :3])
+    return [float(v) for v in M[:3, 3]], [qx, qy, qz, qw]
+
+
+def _matrix(pos: Sequence[float], orn: Sequence[float]) -> np.ndarray:
+    M = np.eye(4)
+    M[:3, :3] = np.asarray(pybullet.getMatrixFromQuaternion(orn)).reshape(3, 3)
+    M[:3, 3] = pos
+    return M
+
+
+def supply_poses(assembly: Any, tasks: Sequence[TaskSpec]) -> dict[str, np.ndarray]:
+    """Where each task's grasped part is supplied: ``S = G_supply · G_assembled⁻¹ · B``
+    with G the task's ``grasp`` frame and its ``assembly`` (or ``place``) frame, the TCP
+    that holds the part in its assembled pose, and B the part's base frame."""
+    comps = {c.name: c for c in assembly.components}
+    out: dict[str, np.ndarray] = {}
+    for task in tasks:
+        grasp = task.frames.get("grasp")
+        held = task.frames.get("assembly") or task.frames.get("place")
+        if grasp is None or held is None or not task.active or len(task.active) != 1:
+            continue
+        name = task.active[0]
+        if name in comps and name not in out:
+            out[name] = frame_matrix(grasp) @ np.linalg.inv(frame_matrix(held)) @ to_matrix(comps[name].base)
+    return out
+
+
+def _stack_levels(assembly: Any) -> dict[str, int]:
+    """How many parts each part rests on, counted along AGAINST relations whose
+    face on the lower part points up (the start gap of DESIGN 7 scales with it)."""
+    below: dict[str, set[str]] = {c.name: set() for c in assembly.components}
+    for rel in assembly.relations:
+        for ssr in rel.ssrs:
+            if str(ssr.type) != "against":
+                continue
+            fp, fq = ssr.featureP, ssr.featureQ
+            cp, cq = fp.eContainer(), fq.eContainer()
+            normal_p = (to_matrix(cp.base) @ to_matrix(fp.frame))[:3, 2]
+            if normal_p[2] > 0.5:
+                below[cq.name].add(cp.name)
+            elif normal_p[2] < -0.5:
+                below[cp.name].add(cq.name)
+    levels: dict[str, int] = {}
+
+    def level(n: str, seen: frozenset[str] = frozenset()) -> int:
+        if n not in levels:
+            levels[n] = 1 + max((level(m, seen | {n}) for m in below[n] if m not in seen), default=-1)
+        return levels[n]
+
+    for n in below:
+        level(n)
+    return levels
+
+
+@dataclass
+class PartState:
+    """A part in the simulation: its body, the inertial frame in its base frame, and
+    the poses it is compared with (4x4, world)."""
+
+    name: str
+    body: int
+    mass: float
+    com_local: np.ndarray
+    assembled: np.ndarray
+    start: np.ndarray
+    static: bool
+    pieces: int
+
+
+@dataclass
+class _Motion:
+    kind: str = "idle"  # idle | move | hybrid
+    target: Frame = field(default_factory=Frame)
+    speed: float = 0.0
+    coc: Frame = field(default_factory=Frame)
+    cf: Frame = field(default_factory=Frame)
+    free: tuple[str, ...] = ()
+    wrench: tuple[float, ...] = ()
+
+
+class Workcell:
+    """The pybullet workcell that runs generated controllers (a ``Robot``).
+
+    ``Workcell(assembly, tasks, config, start_after=k, seed=s)`` builds the table,
+    the arm with the gripper of the tasks' tool, the fixed component on its fixture,
+    the parts of the first ``k`` tasks at their assembled poses and the others at
+    their supply poses, and a camera; then it lets the start state settle.
+    ``client`` may be a ``BulletClient`` (or a wrapper of one) to build in;
+    ``gui`` opens pybullet's window.
+    """
+
+    def __init__(self, assembly: Any, tasks: Sequence[TaskSpec], config: Mapping[str, Any] | str | Path | None = None,
+                 *, start_after: int = 0, seed: int = 0, client: Any = None, gui: bool = False) -> None:
+        self.config = load_config(config)
+        self.assembly = assembly
+        self.tasks = tuple(tasks)
+        self.rng = np.random.default_rng(seed)
+        self.seed = seed
+        phys = self.config["physics"]
+        self.time_step = float(phys["time_step"])
+        self.substeps = int(phys["control_substeps"])
+        self.margin = float(phys["collision_margin"])
+        self.p = client if client is not None else BulletClient(pybullet.GUI if gui else pybullet.DIRECT)
+        self._dir = Path(tempfile.mkdtemp(prefix="highlap-sim-"))
+        self.time = 0.0
+        self.steps = 0
+        self.wall = 0.0
+        self.running = False
+        self.fault = ""
+        self.task: TaskSpec | None = None
+        self.geometry: TaskGeometry | None = None
+        self.force_limit = 100.0
+        self.tool = ""
+        self.motion = _Motion()
+        self.deepest = 0.0
+        self.contact_samples: list[int] = []
+        p = self.p
+        p.resetSimulation()
+        p.setGravity(0.0, 0.0, -GRAVITY)
+        p.setTimeStep(self.time_step)
+        p.setPhysicsEngineParameter(numSolverIterations=int(phys["solver_iterations"]), erp=float(phys["erp"]),
+                                    contactERP=float(phys["erp"]),
+                                    contactBreakingThreshold=float(phys["contact_breaking_threshold"]),
+                                    jointFeedbackMode=pybullet.JOINT_FEEDBACK_IN_WORLD_SPACE)
+        self._build_table()
+        self.parts: dict[str, PartState] = {}
+        self._build_parts(start_after)
+        self._build_arm()
+        self._filter = np.zeros(6)
+        fc = float(phys["ft_cutoff_hz"])
+        self._alpha = self.time_step / (self.time_step + 1.0 / (2.0 * math.pi * fc))
+        self._settle(float(phys["settle_time"]), bool(phys["sleeping"]))
+
+    # ------------------------------------------------------------------ build
+    def _build_table(self) -> None:
+        t = self.config["table"]
+        (x0, x1), (y0, y1), top = t["x"], t["y"], float(t["top"])
+        half = [(x1 - x0) / 2, (y1 - y0) / 2, 0.02]
+        col = self.p.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half)
+        vis = self.p.createVisualShape(pybullet.GEOM_BOX, halfExtents=half, rgbaColor=[0.55, 0.45, 0.35, 1])
+        self.table = self.p.createMultiBody(0.0, col, vis, basePosition=[(x0 + x1) / 2, (y0 + y1) / 2, top - 0.02])
+        self.p.changeDynamics(self.table, -1, collisionMargin=self.margin,
+                              lateralFriction=math.sqrt(float(t.get("friction", 0.5))))
+
+    def _build_parts(self, start_after: int) -> None:
+        phys = self.config["physics"]
+        supply = supply_poses(self.assembly, self.tasks)
+        done = {n for task in self.tasks[:start_after] for n in task.active}
+        levels = _stack_levels(self.assembly)
+        palette = [(0.7, 0.7, 0.75, 1), (0.8, 0.5, 0.2, 1), (0.3, 0.5, 0.8, 1), (0.4, 0.7, 0.4, 1)]
+        for i, comp in enumerate(self.assembly.components):
+            pieces = sim_pieces(comp, int(phys["hole_tiles"]))
+            mp = mass_properties(comp)
+            meshes = []
+            for k, piece in enumerate(pieces):
+                if piece.kind == "mesh" and piece.vertices is not None:
+                    fn = self._dir / f"{comp.name}_{k}.obj"
+                    fn.write_text("".join(f"v {x:.9g} {y:.9g} {z:.9g}\n" for x, y, z in piece.vertices), encoding="utf-8")
+                    meshes.append(str(fn))
+            urdf = self._dir / f"{comp.name}.urdf"
+            urdf.write_text(part_urdf(comp.name, pieces, mp, meshes, palette[i % len(palette)], bool(comp.fixed)),
+                            encoding="utf-8")
+            assembled = to_matrix(comp.base)
+            in_place = bool(comp.fixed) or comp.name in done or comp.name not in supply
+            start = assembled.copy() if in_place else supply[comp.name].copy()
+            start[2, 3] += (levels.get(comp.name, 0) if in_place else 0) * float(phys["start_gap"])
+            pos, orn = _pq(start)
+            body = self.p.loadURDF(str(urdf), pos, orn, useFixedBase=bool(comp.fixed),
+                                   flags=pybullet.URDF_USE_INERTIA_FROM_FILE)
+            friction = float(comp.friction) if comp.friction else 0.3
+            # Bullet multiplies the two bodies' coefficients: sqrt makes two equal parts meet with the model's value
+            self.p.changeDynamics(body, -1, collisionMargin=self.margin, lateralFriction=math.sqrt(friction),
+                                  activationState=pybullet.ACTIVATION_STATE_ENABLE_SLEEPING
+                                  if phys["sleeping"] else pybullet.ACTIVATION_STATE_DISABLE_SLEEPING)
+            self.parts[comp.name] = PartState(comp.name, body, 0.0 if comp.fixed else float(comp.mass), mp.com,
+                                              assembled, start, bool(comp.fixed), len(pieces))
+        self._by_body = {s.body: s for s in self.parts.values()}
+
+    def _tool_model(self) -> Any:
+        names = {t.tool for t in self.tasks if t.tool}
+        tools = list(self.assembly.tools)
+        for tool in tools:
+            if tool.name in names or not names:
+                return tool
+        return tools[0] if tools else None
+
+    def _build_arm(self) -> None:
+        robot, grip = self.config["robot"], self.config["gripper"]
+        tool = self._tool_model()
+        tcp = float(tool.tcp.z) if tool is not None and tool.tcp is not None else 0.15
+        self.tool_spec = GripperSpec(
+            opening=float(tool.maxOpening) if tool is not None else 0.08, tcp=tcp,
+            jaw_length=float(getattr(tool, "jawLength", 0.05)), jaw_width=float(getattr(tool, "jawWidth", 0.02)),
+            jaw_thickness=float(getattr(tool, "jawThickness", 0.008)), mass=float(getattr(tool, "mass", 0.8)),
+            grip_force=float(getattr(tool, "gripForce", 40.0)), pad_friction=float(getattr(tool, "padFriction", 1.0)))
+        self.tool = tool.name if tool is not None else ""
+        urdf = self._dir / "arm.urdf"
+        urdf.write_text(arm_urdf(Path(pybullet_data.getDataPath()) / robot["urdf"], self.tool_spec), encoding="utf-8")
+        p = self.p
+        self.arm = p.loadURDF(str(urdf), robot["base"], [0, 0, 0, 1], useFixedBase=True,
+                              flags=pybullet.URDF_USE_INERTIA_FROM_FILE)
+        self.joints: list[int] = []
+        self.lower: list[float] = []
+        self.upper: list[float] = []
+        self.effort: list[float] = []
+        self.link: dict[str, int] = {}
+        self.finger: list[int] = []
+        for j in range(p.getNumJoints(self.arm)):
+            info = p.getJointInfo(self.arm, j)
+            name, link = info[1].decode(), info[12].decode()
+            self.link[link] = j
+            if info[2] == pybullet.JOINT_REVOLUTE:
+                self.joints.append(j)
+                self.lower.append(info[8])
+                self.upper.append(info[9])
+                self.effort.append(info[10])
+            if name in FINGER_JOINTS:
+                self.finger.append(j)
+            if name == SENSOR_JOINT:
+                self.sensor = j
+        for j in [-1, *range(p.getNumJoints(self.arm))]:
+            p.changeDynamics(self.arm, j, collisionMargin=self.margin,
+                             activationState=pybullet.ACTIVATION_STATE_DISABLE_SLEEPING)
+        for j in self.finger:
+            p.changeDynamics(self.arm, j, lateralFriction=math.sqrt(self.tool_spec.pad_friction))
+        self.tcp_link = self.link[TCP_LINK]
+        self.palm_link = self.link[PALM_LINK]
+        self.rest = [float(x) for x in robot["rest_pose"]]
+        self.ranges = [u - lo for lo, u in zip(self.lower, self.upper, strict=True)]
+        for j, q in zip(self.joints, self.rest, strict=True):
+            p.resetJointState(self.arm, j, q)  # set-up: the arm starts in its rest pose
+        self.opening = self.tool_spec.opening
+        for j in self.finger:
+            p.resetJointState(self.arm, j, self.opening / 2)
+        p.enableJointForceTorqueSensor(self.arm, self.sensor, True)
+        self.kin = _Kinematics(urdf, robot["base"], self.tcp_link, self.joints)
+        self.q_target = list(self.rest)
+        self._command_joints()
+        self._fingers(self.opening / 2)
+        self.closing = False
+        self.gripper_closed = False
+        self.grasp_constraint: int | None = None
+        self.held: PartState | None = None
+        self.held_local: np.ndarray | None = None
+        self.setpoint = self.tcp_frame()
+        self.motion = _Motion("hold", self.setpoint)
+        # the outboard load of the sensor: gripper links (mass, COM in the palm frame)
+        self._outboard = [j for j in range(p.getNumJoints(self.arm)) if j >= self.sensor]
+        self._outboard_mass = [float(p.getDynamicsInfo(self.arm, j)[0]) for j in self._outboard]
+        self._velocity: np.ndarray | None = None
+        self._accel = np.zeros(3)
+        self.located: Frame | None = None
+
+    def _settle(self, seconds: float, sleeping: bool) -> None:
+        for _ in range(int(round(seconds / self.time_step))):
+            self.p.stepSimulation()
+        self._filter = self._raw_wrench()
+        if sleeping:
+            for s in self.parts.values():
+                lin, ang = self.p.getBaseVelocity(s.body)
+                if not s.static and np.linalg.norm(lin) < 1e-3 and np.linalg.norm(ang) < 1e-2:
+                    self.p.changeDynamics(s.body, -1, activationState=pybullet.ACTIVATION_STATE_SLEEP)
+
+    def close(self) -> None:
+        """Disconnect and remove the generated URDF files."""
+        self.kin.close()
+        try:
+            self.p.disconnect()
+        except pybullet.error:
+            pass
+        shutil.rmtree(self._dir, ignore_errors=True)
+
+    def __enter__(self) -> Workcell:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # ------------------------------------------------------------------ state
+    def part_pose(self, name: str) -> np.ndarray:
+        """The world pose (4x4) of the base frame of part ``name``, as simulated."""
+        s = self.parts[name]
+        pos, orn = self.p.getBasePositionAndOrientation(s.body)
+        M = _matrix(pos, orn)
+        # pybullet reports the inertial frame; the URDF's inertial frame has the base frame's axes
+        local = self.p.getDynamicsInfo(s.body, -1)
+        L = _matrix(local[3], local[4])
+        return M @ np.linalg.inv(L)
+
+    def part_error(self, name: str, reference: str = "assembled") -> tuple[float, float]:
+        """Position (m) and angle (rad) of part ``name`` from its ``assembled`` (or
+        ``start``) pose."""
+        s = self.parts[name]
+        ref = s.assembled if reference == "assembled" else s.start
+        M = self.part_pose(name)
+        d = float(np.linalg.norm(M[:3, 3] - ref[:3, 3]))
+        R = ref[:3, :3].T @ M[:3, :3]
+        angle = math.acos(max(-1.0, min(1.0, (np.trace(R) - 1.0) / 2.0)))
+        return d, angle
+
+    def tcp_frame(self) -> Frame:
+        st = self.p.getLinkState(self.arm, self.tcp_link, computeForwardKinematics=True)
+        return matrix_frame(_matrix(st[4], st[5]))
+
+    def contact_count(self) -> int:
+        return len(self.p.getContactPoints())
+
+    def statistics(self) -> dict[str, float]:
+        """Simulated time (s), wall time in :meth:`step` (s), the real-time factor, the
+        mean and largest contact counts sampled, and the deepest contact (m, negative)."""
+        samples = self.contact_samples or [self.contact_count()]
+        return {"sim_time": self.time, "wall_time": self.wall,
+                "real_time_factor": self.time / self.wall if self.wall > 0 else 0.0,
+                "mean_contacts": float(np.mean(samples)), "max_contacts": float(max(samples)),
+                "deepest_contact": self.deepest}
+
+    def render(self, width: int | None = None, height: int | None = None) -> np.ndarray:
+        """An RGB image (height x width x 3, uint8) from the workcell's camera (TinyRenderer, headless)."""
+        cam = self.config["camera"]
+        w, h = int(width or cam["width"]), int(height or cam["height"])
+        view = self.p.computeViewMatrix(cam["eye"], cam["target"], cam["up"])
+        proj = self.p.computeProjectionMatrixFOV(float(cam["fov"]), w / h, 0.05, 5.0)
+        img = self.p.getCameraImage(w, h, view, proj, renderer=pybullet.ER_TINY_RENDERER)
+        return np.asarray(img[2], dtype=np.uint8).reshape(h, w, 4)[:, :, :3]
+
+    # ------------------------------------------------------------------ Robot
+    @property
+    def dt(self) -> float:
+        return self.time_step * self.substeps
+
+    def begin_task(self, task: TaskSpec) -> None:
+        self.running = True
+        self.task = task
+        self.geometry = TaskGeometry(task)
+        self.force_limit = self.geometry.param("force_limit")
+        self.located = None
+        if task.tool:
+            self.tool = task.tool
+        if self.held is None and task.active:
+            self.opening = self._preshape(task)
+            if not self.closing:
+                self._fingers(self.opening / 2)
+
+    def _preshape(self, task: TaskSpec) -> float:
+        """The jaw opening for the task's part: its width across the jaws at the grasp, plus margins."""
+        grasp = task.frames.get("grasp")
+        comps = {c.name: c for c in self.assembly.components}
+        name = task.active[0]
+        if grasp is None or name not in comps or name not in self.parts:
+            return self.tool_spec.opening
+        mesh = component_mesh(comps[name], world=False)
+        G = frame_matrix(grasp)
+        pts = (np.linalg.inv(G) @ self.parts[name].start @ np.c_[mesh.vertices, np.ones(len(mesh.vertices))].T)[:3]
+        width = 2.0 * float(np.max(np.abs(pts[1])))
+        return min(self.tool_spec.opening, width + 2.0 * float(self.config["gripper"]["open_margin"]))
+
+    def read(self) -> Readings:
+        force, torque = self.contact_wrench()
+        destroy = bool(np.linalg.norm(force) > self.force_limit)
+        return Readings(time=round(self.time, 9), tcp=self.tcp_frame(), gripper_closed=self.gripper_closed,
+                        force=(float(force[0]), float(force[1]), float(force[2])),
+                        torque=(float(torque[0]), float(torque[1]), float(torque[2])),
+                        part_between_jaws=self.part_between_jaws(), part_tip=None, part_pose=self.located,
+                        emergency=False, destroy=destroy, tool=self.tool)
+
+    def move(self, target: Frame, speed: float) -> None:
+        self._start_motion(_Motion("move", target, speed))
+
+    def hybrid_move(self, target: Frame, speed: float, centre_of_compliance: Frame,
+                    compliance_frame: Frame, free_axes: tuple[str, ...], wrench: tuple[float, ...]) -> None:
+        self._start_motion(_Motion("hybrid", target, speed, centre_of_compliance, compliance_frame,
+                                   tuple(free_axes), tuple(wrench)))
+
+    def _start_motion(self, motion: _Motion) -> None:
+        self.fault = ""
+        reached = self._reachable(motion.target)
+        if reached is not None:
+            self.fault = reached
+            self.motion = _Motion("hold", self.setpoint)
+            return
+        self.setpoint = self.tcp_frame() if self.motion.kind == "idle" else self.setpoint
+        self.motion = motion
+
+    def operate_tool(self, on: bool) -> None:
+        self.motion = _Motion("hold", self.setpoint)
+        if on:
+            self.closing = True
+            self._fingers(0.0)
+        else:
+            self.closing = False
+            self._release()
+            self._fingers(self.opening / 2)
+
+    def change_tool(self, tool: str) -> None:
+        known = {t.name for t in self.assembly.tools}
+        if tool not in known:
+            self.fault = f"no tool {tool!r} in the workcell"
+            return
+        self.tool = tool
+
+    def locate_object(self, name: str) -> Frame | None:
+        """The camera's measurement of part ``name``'s base frame (world), with the
+        configured Gaussian noise; None when it is outside the image or occluded."""
+        self.motion = _Motion("hold", self.setpoint)
+        if name not in self.parts:
+            return None
+        cam = self.config["camera"]
+        M = self.part_pose(name)
+        s = self.parts[name]
+        centre = M @ np.r_[s.com_local, 1.0]
+        if not self._in_view(centre[:3]):
+            return None
+        hit = self.p.rayTest(cam["eye"], centre[:3].tolist())[0]
+        if hit[0] not in (-1, s.body):
+            return None
+        noisy = M.copy()
+        noisy[:3, 3] += self.rng.normal(0.0, float(cam["noise_position"]), 3)
+        axis = self.rng.normal(0.0, 1.0, 3)
+        angle = self.rng.normal(0.0, float(cam["noise_angle"]))
+        if np.linalg.norm(axis) > 0 and angle != 0.0:
+            noisy[:3, :3] = _axis_angle(axis / np.linalg.norm(axis), angle) @ noisy[:3, :3]
+        measured = matrix_frame(noisy)
+        self.located = self._holding_tcp(name, noisy)
+        return measured
+
+    def _holding_tcp(self, name: str, pose: np.ndarray) -> Frame | None:
+        """The TCP pose that holds part ``name`` at ``pose`` with the current task's grasp."""
+        if self.task is None or "grasp" not in self.task.frames or name not in self.task.active:
+            return matrix_frame(pose)
+        rel = np.linalg.inv(self.parts[name].start) @ frame_matrix(self.task.frames["grasp"])
+        return matrix_frame(pose @ rel)
+
+    def _in_view(self, point: np.ndarray) -> bool:
+        cam = self.config["camera"]
+        eye, target, up = (np.asarray(cam[k], float) for k in ("eye", "target", "up"))
+        fwd = target - eye
+        fwd /= np.linalg.norm(fwd)
+        right = np.cross(fwd, up)
+        right /= np.linalg.norm(right)
+        true_up = np.cross(right, fwd)
+        d = point - eye
+        z = float(d @ fwd)
+        if z <= 0.0:
+            return False
+        t = math.tan(math.radians(float(cam["fov"])) / 2.0)
+        aspect = float(cam["width"]) / float(cam["height"])
+        return abs(float(d @ true_up)) <= z * t and abs(float(d @ right)) <= z * t * aspect
+
+    def step(self) -> None:
+        started = time.perf_counter()
+        self._control()
+        for _ in range(self.substeps):
+            self.p.stepSimulation()
+            self._sense()
+        self.time += self.dt
+        self.steps += 1
+        self._grasp_check()
+        self.wall += time.perf_counter() - started
+        if self.steps % 25 == 0:
+            points = self.p.getContactPoints()
+            self.contact_samples.append(len(points))
+            if points:
+                self.deepest = min(self.deepest, min(c[8] for c in points))
+
+    # ------------------------------------------------------------------ sensing
+    def _raw_wrench(self) -> np.ndarray:
+        return np.asarray(self.p.getJointState(self.arm, self.sensor)[2], float)
+
+    def _sense(self) -> None:
+        raw = self._raw_wrench()
+        self._filter = self._filter + self._alpha * (raw - self._filter)
+        st = self.p.getLinkState(self.arm, self.palm_link, computeLinkVelocity=True)
+        v = np.asarray(st[6], float)
+        if self._velocity is not None:
+            a = (v - self._velocity) / self.time_step
+            self._accel = self._accel + self._alpha * (a - self._accel)
+        self._velocity = v
+
+    def _load(self) -> tuple[np.ndarray, np.ndarray]:
+        """The gravity and inertial load (force, moment about the sensor joint) that the
+        gripper links and the held part put on the sensor, from their masses, centres of
+        mass and the measured acceleration (world)."""
+        p = self.p
+        sensor_pos = np.asarray(p.getLinkState(self.arm, self.sensor)[4], float)
+        g = np.array([0.0, 0.0, -GRAVITY]) - self._accel
+        force = np.zeros(3)
+        moment = np.zeros(3)
+        states = p.getLinkStates(self.arm, self._outboard)
+        for m, st in zip(self._outboard_mass, states, strict=True):
+            com = np.asarray(st[0], float)
+            f = m * g
+            force += f
+            moment += np.cross(com - sensor_pos, f)
+        if self.held is not None and self.held_local is not None:
+            tcp = frame_matrix(self.tcp_frame())
+            com = (tcp @ self.held_local @ np.r_[self.held.com_local, 1.0])[:3]
+            f = self.held.mass * g
+            force += f
+            moment += np.cross(com - sensor_pos, f)
+        return force, moment
+
+    def contact_wrench(self) -> tuple[np.ndarray, np.ndarray]:
+        """The filtered contact wrench on the gripper and the held part (world, N and
+        N m about the TCP): the sensor reading less the modelled load."""
+        load_f, load_m = self._load()
+        # the joint reports what the flange exerts on the gripper: contact + load + that = 0 at rest
+        f = -self._filter[:3] - load_f
+        m_sensor = -self._filter[3:] - load_m
+        sensor_pos = np.asarray(self.p.getLinkState(self.arm, self.sensor)[4], float)
+        tcp = np.asarray(self.tcp_frame().position)
+        m_tcp = m_sensor + np.cross(sensor_pos - tcp, f)
+        return f, m_tcp
+
+    def part_between_jaws(self) -> bool:
+        """The light barrier: a ray between the finger tips, just above them, is interrupted by a part."""
+        ls = self.p.getLinkStates(self.arm, self.finger)
+        up = float(self.config["gripper"]["light_barrier_height"])
+        tcp = frame_matrix(self.tcp_frame())
+        back = -tcp[:3, 2] * up
+        a = np.asarray(ls[0][4], float)
+        b = np.asarray(ls[1][4], float)
+        # finger link frames sit on the pads' inner faces at the palm; tips are jaw_length along z
+        tip = tcp[:3, 2] * self.tool_spec.jaw_length
+        hit = self.p.rayTest((a + tip + back).tolist(), (b + tip + back).tolist())[0]
+        return hit[0] not in (-1, self.arm)
+
+    # ------------------------------------------------------------------ gripper
+    def _fingers(self, position: float) -> None:
+        speed = float(self.config["gripper"]["close_speed"])
+        for j in self.finger:
+            self.p.setJointMotorControl2(self.arm, j, pybullet.POSITION_CONTROL, targetPosition=position,
+                                         force=self.tool_spec.grip_force, maxVelocity=speed)
+
+    def _pad_contacts(self) -> dict[int, list[float]]:
+        """Normal force (N) of each finger's contacts per touched body."""
+        out: dict[int, list[float]] = {}
+        for k, j in enumerate(self.finger):
+            for c in self.p.getContactPoints(bodyA=self.arm, linkIndexA=j):
+                if c[2] != self.arm:
+                    out.setdefault(c[2], [0.0, 0.0])[k] += c[9]
+        return out
+
+    def _grasp_check(self) -> None:
+        if self.closing and not self.gripper_closed:
+            pads = self._pad_contacts()
+            for body, (left, right) in pads.items():
+                part = self._by_body.get(body)
+                if part is not None and not part.static and min(left, right) >= 0.5 * self.tool_spec.grip_force:
+                    self._hold(part)
+                    self.gripper_closed = True
+                    return
+            q = [self.p.getJointState(self.arm, j)[0] for j in self.finger]
+            if max(q) <= 1e-4:  # closed on nothing
+                self.gripper_closed = True
+        elif not self.closing and self.gripper_closed:
+            q = [self.p.getJointState(self.arm, j)[0] for j in self.finger]
+            if min(q) >= self.opening / 2 - 1e-4:
+                self.gripper_closed = False
+
+    def _hold(self, part: PartState) -> None:
+        """Both pads press on ``part``: hold it (a fixed constraint at the pose it has
+        now, its force limited to what the pads' friction holds, or friction alone)."""
+        self.held = part
+        tcp = frame_matrix(self.tcp_frame())
+        self.held_local = np.linalg.inv(tcp) @ self.part_pose(part.name)
+        if self.config["gripper"]["grasp"] != "constraint":
+            return
+        # constraint frames are relative to the centres of mass of the palm and of the part
+        palm = self.p.getLinkState(self.arm, self.palm_link)
+        com_pos, com_orn = self.p.getBasePositionAndOrientation(part.body)
+        pos, orn = _pq(np.linalg.inv(_matrix(palm[0], palm[1])) @ _matrix(com_pos, com_orn))
+        cid = self.p.createConstraint(self.arm, self.palm_link, part.body, -1, pybullet.JOINT_FIXED, [0, 0, 0],
+                                      pos, [0, 0, 0], orn, [0, 0, 0, 1])
+        friction = math.sqrt(self.tool_spec.pad_friction) * math.sqrt(self._friction(part))
+        self.p.changeConstraint(cid, maxForce=2.0 * friction * self.tool_spec.grip_force)
+        self.grasp_constraint = cid
+
+    def _friction(self, part: PartState) -> float:
+        comp = next(c for c in self.assembly.components if c.name == part.name)
+        return float(comp.friction) if comp.friction else 0.3
+
+    def _release(self) -> None:
+        if self.grasp_constraint is not None:
+            self.p.removeConstraint(self.grasp_constraint)
+            self.grasp_constraint = None
+        self.held = None
+        self.held_local = None
+
+    # ------------------------------------------------------------------ control
+    def _reachable(self, target: Frame) -> str | None:
+        """None when the arm reaches ``target`` within its joint limits, else why not."""
+        q = self._ik(target)
+        err = self._ik_error(target, q)
+        tol = float(self.config["control"]["reach_tolerance"])
+        if err > tol:
+            return (f"limit: the TCP target ({target.x:.3f}, {target.y:.3f}, {target.z:.3f}) m is out of the arm's "
+                    f"reach within its joint limits (IK misses it by {err * 1000:.1f} mm)")
+        return None
+
+    def _q(self) -> list[float]:
+        return [float(st[0]) for st in self.p.getJointStates(self.arm, self.joints)]
+
+    def _ik(self, target: Frame, seed: list[float] | None = None, rounds: int = 8) -> list[float]:
+        return self.kin.ik(target, seed if seed is not None else self._q(), self.lower, self.upper, self.ranges,
+                           self.rest, self.opening / 2, rounds=rounds, nullspace=seed is None)
+
+    def _ik_error(self, target: Frame, q: list[float]) -> float:
+        """TCP position error (m) of joint angles ``q`` against ``target``."""
+        M = self.kin.tcp(q)
+        R = frame_matrix(target)[:3, :3].T @ M[:3, :3]
+        angle = math.acos(max(-1.0, min(1.0, (float(np.trace(R)) - 1.0) / 2.0)))
+        # an orientation error counts as the displacement it causes 0.1 m from the TCP
+        return float(np.linalg.norm(M[:3, 3] - np.asarray(target.position))) + 0.1 * angle
+
+    def _command_joints(self) -> None:
+        self.p.setJointMotorControlArray(self.arm, self.joints, pybullet.POSITION_CONTROL,
+                                         targetPositions=self.q_target, forces=self.effort)
+
+    def _control(self) -> None:
+        m = self.motion
+        if m.kind in ("idle", "hold") or self.fault:
+            return
+        ctl = self.config["control"]
+        sp = self.setpoint
+        step = max(m.speed, 1e-9) * self.dt
+        if m.kind == "move":
+            remaining = sp.distance(m.target)
+            ang = sp.angle(m.target)
+            frac = 1.0
+            if remaining > 0.0:
+                frac = min(frac, step / remaining)
+            if ang > 0.0:
+                frac = min(frac, float(ctl["angular_speed"]) * self.dt / ang)
+            sp = sp.interpolate(m.target, frac)
+        else:
+            sp = self._hybrid(sp, m, step)
+        q = self._ik(sp, seed=self.q_target, rounds=2)  # one control step away from the last solution
+        if self._ik_error(sp, q) > float(ctl["reach_tolerance"]):
+            self.fault = f"limit: the TCP path left the arm's reach at ({sp.x:.3f}, {sp.y:.3f}, {sp.z:.3f}) m"
+            self.motion = _Motion("hold", self.setpoint)
+            return
+        self.setpoint = sp
+        self.q_target = q
+        self._command_joints()
+
+    def _hybrid(self, sp: Frame, m: _Motion, step: float) -> Frame:
+        """One control step of the hybrid law (docs/simulation.md): in the compliance
+        frame, free translational axes move by force_gain x (wrench - applied force),
+        the others toward the target at the commanded speed; free rotational axes turn
+        about the centre of compliance by torque_gain x (torque - applied torque)."""
+        ctl = self.config["control"]
+        R = frame_matrix(m.cf)[:3, :3]
+        force, torque = self.contact_wrench()
+        coc_world = (frame_matrix(sp) @ frame_matrix(m.coc))[:3, 3]
+        torque = torque + np.cross(np.asarray(sp.position) - coc_world, force)  # about the CoC
+        applied_f = R.T @ -force
+        applied_t = R.T @ -torque
+        wrench = list(m.wrench) + [0.0] * (6 - len(m.wrench))
+        err = R.T @ (np.asarray(m.target.position) - np.asarray(sp.position))
+        v = np.zeros(3)
+        pos_axes = []
+        for i, axis in enumerate(("tx", "ty", "tz")):
+            if axis in m.free:
+                v[i] = float(ctl["force_gain"]) * (wrench[i] - applied_f[i])
+                limit = float(ctl["max_force_speed"])
+                v[i] = max(-limit, min(limit, v[i])) * self.dt
+            else:
+                pos_axes.append(i)
+        if pos_axes:
+            e = np.zeros(3)
+            e[pos_axes] = err[pos_axes]
+            n = float(np.linalg.norm(e))
+            v += e if n <= step else e * (step / n)
+        new = sp.translated(tuple(R @ v))  # type: ignore[arg-type]
+        rot_free = [i for i, a in enumerate(("rx", "ry", "rz")) if a in m.free]
+        if rot_free:
+            w = np.zeros(3)
+            for i in rot_free:
+                w[i] = float(ctl["torque_gain"]) * (wrench[3 + i] - applied_t[i]) * self.dt
+            w_world = R @ w
+            angle = float(np.linalg.norm(w_world))
+            if angle > 0.0:
+                D = np.eye(4)
+                D[:3, :3] = _axis_angle(w_world / angle, min(angle, float(ctl["angular_speed"]) * self.dt))
+                C = np.eye(4)
+                C[:3, 3] = (frame_matrix(new) @ frame_matrix(m.coc))[:3, 3]
+                new = matrix_frame(C @ D @ np.linalg.inv(C) @ frame_matrix(new))
+        else:
+            ang = new.angle(m.target)
+            if ang > 0.0:
+                new = new.with_position(new.position).interpolate(
+                    m.target.with_position(new.position), min(1.0, float(ctl["angular_speed"]) * self.dt / ang))
+        return new
+
+
+def _axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
+    x, y, z = axis
+    c, s = math.cos(angle), math.sin(angle)
+    C = 1.0 - c
+    return np.array([[c + x * x * C, x * y * C - z * s, x * z * C + y * s],
+                     [y * x * C + z * s, c + y * y * C, y * z * C - x * s],
+                     [z * x * C - y * s, z * y * C + x * s, c + z * z * C]])
+
+
+class _Kinematics:
+    """The arm's kinematic model in a private pybullet client (inverse and forward
+    kinematics): checking or seeding an IK solution sets joints there, never in the
+    simulation."""
+
+    def __init__(self, urdf: Path, base: Sequence[float], tcp_link: int, joints: list[int]) -> None:
+        self.p = BulletClient(pybullet.DIRECT)
+        self.arm = self.p.loadURDF(str(urdf), list(base), [0, 0, 0, 1], useFixedBase=True)
+        self.tcp_link = tcp_link
+        self.joints = joints
+
+    def set(self, q: Sequence[float]) -> None:
+        for j, v in zip(self.joints, q, strict=True):
+            self.p.resetJointState(self.arm, j, v)
+
+    def ik(self, target: Frame, seed: Sequence[float], lower: list[float], upper: list[float], ranges: list[float],
+           rest: list[float], fingers: float, rounds: int = 8, nullspace: bool = True) -> list[float]:
+        q = list(seed)
+        goal = np.asarray(target.position)
+        for k in range(rounds):
+            # pybullet's damped least squares converges slowly from a far seed: restart from its answer
+            self.set(q)
+            orn = [target.qx, target.qy, target.qz, target.qw]
+            if k == 0 and nullspace:
+                # the null-space form keeps the arm near its rest pose and inside its limits (DESIGN 7) ...
+                sol = self.p.calculateInverseKinematics(
+                    self.arm, self.tcp_link, list(target.position), orn,
+                    lowerLimits=lower + [0.0, 0.0], upperLimits=upper + [fingers] * 2,
+                    jointRanges=ranges + [fingers] * 2, restPoses=rest + [0.0, 0.0],
+                    maxNumIterations=100, residualThreshold=1e-8)
+            else:
+                # ... but does not converge onto the target; plain damped least squares from there does
+                sol = self.p.calculateInverseKinematics(self.arm, self.tcp_link, list(target.position), orn,
+                                                        maxNumIterations=100, residualThreshold=1e-8)
+            q = [min(max(v, lo), hi) for v, lo, hi in zip(sol[:len(self.joints)], lower, upper, strict=True)]
+            if np.linalg.norm(self.tcp(q)[:3, 3] - goal) < 1e-5:
+                break
+        return q
+
+    def tcp(self, q: Sequence[float]) -> np.ndarray:
+        self.set(q)
+        st = self.p.getLinkState(self.arm, self.tcp_link, computeForwardKinematics=True)
+        return _matrix(st[4], st[5])
+
+    def close(self) -> None:
+        try:
+            self.p.disconnect()
+        except pybullet.error:
+            pass
