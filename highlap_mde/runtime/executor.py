@@ -101,6 +101,8 @@ def _bound(ev: Evaluation) -> tuple[Status, str] | None:
         return Status.EMERGENCY, "S_Sa(emergency) = On"
     if ev.destroy():
         return Status.DESTROY, "S_Sf(destroy) = On"
+    if ev.r.fault:
+        return Status.LIMIT, f"the robot refused: {ev.r.fault}"
     return None
 
 

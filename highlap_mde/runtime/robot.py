@@ -31,7 +31,9 @@ class Readings:
     uses the TCP and the task's tip offset); ``part_pose`` the located part as the
     TCP pose that holds it (``S_Ep(object)``), None when not located; ``destroy`` the backend's own
     force-limit signal, None to let the executor compare ``|force|`` with
-    ``force_limit``.
+    ``force_limit``; ``fault`` the backend's refusal of the current command, empty
+    when there is none (a text starting ``limit:`` when a target lies outside the
+    arm's reach or joint limits; the primitive then stops with status ``limit``).
     """
 
     time: float
@@ -45,6 +47,7 @@ class Readings:
     emergency: bool = False
     destroy: bool | None = None
     tool: str = ""
+    fault: str = ""
 
 
 @runtime_checkable

@@ -1,0 +1,13 @@
+"""The pybullet simulation backend: a workcell that implements the runtime's ``Robot``.
+
+``Workcell(assembly, tasks, config, start_after=k, seed=s)`` builds the scene from
+the assembly model, the task specifications and ``sim/workcell.json``; see
+``docs/simulation.md`` for the physics, the controller and what was measured.
+Units: metres, radians, newtons, seconds; poses in the world frame of the workcell.
+"""
+
+from highlap_mde.sim import truth
+from highlap_mde.sim.config import SimulationConfigError, load_config
+from highlap_mde.sim.workcell import PartPose, Workcell, supply_poses
+
+__all__ = ["Workcell", "PartPose", "supply_poses", "load_config", "SimulationConfigError", "truth"]

@@ -273,7 +273,7 @@ def _rectangles(outer: tuple[float, float, float, float],
     out: list[tuple[float, float, float, float]] = []
     open_: dict[tuple[float, float], float] = {}
     previous: list[tuple[float, float]] = []
-    for c, d, runs in rows:
+    for c, _d, runs in rows:
         for run in previous:
             if run not in runs:
                 out.append((run[0], run[1], open_.pop(run), c))

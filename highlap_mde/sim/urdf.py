@@ -74,10 +74,10 @@ def rpy(R: np.ndarray) -> tuple[float, float, float]:
 
 
 def _inertial(mass: float, com: object, inertia: np.ndarray) -> str:
-    I = inertia
+    t = inertia
     return (f'<inertial><origin xyz="{_f(com)}" rpy="0 0 0"/><mass value="{mass:.12g}"/>'
-            f'<inertia ixx="{I[0, 0]:.12g}" ixy="{I[0, 1]:.12g}" ixz="{I[0, 2]:.12g}" '
-            f'iyy="{I[1, 1]:.12g}" iyz="{I[1, 2]:.12g}" izz="{I[2, 2]:.12g}"/></inertial>')
+            f'<inertia ixx="{t[0, 0]:.12g}" ixy="{t[0, 1]:.12g}" ixz="{t[0, 2]:.12g}" '
+            f'iyy="{t[1, 1]:.12g}" iyz="{t[1, 2]:.12g}" izz="{t[2, 2]:.12g}"/></inertial>')
 
 
 def _box_inertia(mass: float, size: tuple[float, float, float]) -> np.ndarray:

@@ -36,9 +36,17 @@ from highlap_mde.runtime.program import TaskSpec
 from highlap_mde.runtime.robot import Readings
 from highlap_mde.sim.config import load_config
 from highlap_mde.sim.shapes import mass_properties, sim_pieces
-from highlap_mde.sim.urdf import FINGER_JOINTS, PALM_LINK, SENSOR_JOINT, TCP_LINK, GripperSpec, arm_urdf, part_urdf
+from highlap_mde.sim.urdf import (
+    FINGER_JOINTS,
+    PALM_LINK,
+    SENSOR_JOINT,
+    TCP_LINK,
+    GripperSpec,
+    arm_urdf,
+    part_urdf,
+)
 
-__all__ = ["Workcell", "PartState", "supply_poses", "frame_matrix", "matrix_frame"]
+__all__ = ["Workcell", "PartState", "PartPose", "supply_poses", "frame_matrix", "matrix_frame"]
 
 GRAVITY = 9.81
 
@@ -128,6 +136,16 @@ class PartState:
     pieces: int
 
 
+@dataclass(frozen=True)
+class PartPose:
+    """A part's pose now, in the assembled product and at its supply (world, base frames)."""
+
+    name: str
+    pose: Frame
+    assembled: Frame
+    supply: Frame | None
+
+
 @dataclass
 class _Motion:
     kind: str = "idle"  # idle | move | hybrid
@@ -184,7 +202,7 @@ class Workcell:
                                     contactBreakingThreshold=float(phys["contact_breaking_threshold"]),
                                     jointFeedbackMode=pybullet.JOINT_FEEDBACK_IN_WORLD_SPACE)
         self._build_table()
-        self.parts: dict[str, PartState] = {}
+        self.states: dict[str, PartState] = {}
         self._build_parts(start_after)
         self._build_arm()
         self._filter = np.zeros(6)
@@ -196,10 +214,16 @@ class Workcell:
     def _build_table(self) -> None:
         t = self.config["table"]
         (x0, x1), (y0, y1), top = t["x"], t["y"], float(t["top"])
-        half = [(x1 - x0) / 2, (y1 - y0) / 2, 0.02]
-        col = self.p.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half)
-        vis = self.p.createVisualShape(pybullet.GEOM_BOX, halfExtents=half, rgbaColor=[0.55, 0.45, 0.35, 1])
-        self.table = self.p.createMultiBody(0.0, col, vis, basePosition=[(x0 + x1) / 2, (y0 + y1) / 2, top - 0.02])
+        size = f"{x1 - x0:.9g} {y1 - y0:.9g} 0.04"
+        # a fixed-base URDF like the fixture: its collider is static to the island manager, so parts
+        # resting on it sleep (a massless createMultiBody stays 'active' and keeps their pairs in the narrowphase)
+        urdf = self._dir / "table.urdf"
+        box = f'<origin xyz="0 0 -0.02"/><geometry><box size="{size}"/></geometry>'
+        urdf.write_text(f'<robot name="table"><link name="table"><inertial><mass value="0"/><inertia ixx="0" ixy="0" '
+                        f'ixz="0" iyy="0" iyz="0" izz="0"/></inertial><collision>{box}</collision><visual>{box}'
+                        f'<material name="wood"><color rgba="0.55 0.45 0.35 1"/></material></visual></link></robot>',
+                        encoding="utf-8")
+        self.table = self.p.loadURDF(str(urdf), [(x0 + x1) / 2, (y0 + y1) / 2, top], useFixedBase=True)
         self.p.changeDynamics(self.table, -1, collisionMargin=self.margin,
                               lateralFriction=math.sqrt(float(t.get("friction", 0.5))))
 
@@ -233,9 +257,9 @@ class Workcell:
             self.p.changeDynamics(body, -1, collisionMargin=self.margin, lateralFriction=math.sqrt(friction),
                                   activationState=pybullet.ACTIVATION_STATE_ENABLE_SLEEPING
                                   if phys["sleeping"] else pybullet.ACTIVATION_STATE_DISABLE_SLEEPING)
-            self.parts[comp.name] = PartState(comp.name, body, 0.0 if comp.fixed else float(comp.mass), mp.com,
+            self.states[comp.name] = PartState(comp.name, body, 0.0 if comp.fixed else float(comp.mass), mp.com,
                                               assembled, start, bool(comp.fixed), len(pieces))
-        self._by_body = {s.body: s for s in self.parts.values()}
+        self._by_body = {s.body: s for s in self.states.values()}
 
     def _tool_model(self) -> Any:
         names = {t.tool for t in self.tasks if t.tool}
@@ -246,7 +270,7 @@ class Workcell:
         return tools[0] if tools else None
 
     def _build_arm(self) -> None:
-        robot, grip = self.config["robot"], self.config["gripper"]
+        robot = self.config["robot"]
         tool = self._tool_model()
         tcp = float(tool.tcp.z) if tool is not None and tool.tcp is not None else 0.15
         self.tool_spec = GripperSpec(
@@ -317,7 +341,7 @@ class Workcell:
             self.p.stepSimulation()
         self._filter = self._raw_wrench()
         if sleeping:
-            for s in self.parts.values():
+            for s in self.states.values():
                 lin, ang = self.p.getBaseVelocity(s.body)
                 if not s.static and np.linalg.norm(lin) < 1e-3 and np.linalg.norm(ang) < 1e-2:
                     self.p.changeDynamics(s.body, -1, activationState=pybullet.ACTIVATION_STATE_SLEEP)
@@ -340,7 +364,7 @@ class Workcell:
     # ------------------------------------------------------------------ state
     def part_pose(self, name: str) -> np.ndarray:
         """The world pose (4x4) of the base frame of part ``name``, as simulated."""
-        s = self.parts[name]
+        s = self.states[name]
         pos, orn = self.p.getBasePositionAndOrientation(s.body)
         M = _matrix(pos, orn)
         # pybullet reports the inertial frame; the URDF's inertial frame has the base frame's axes
@@ -351,13 +375,21 @@ class Workcell:
     def part_error(self, name: str, reference: str = "assembled") -> tuple[float, float]:
         """Position (m) and angle (rad) of part ``name`` from its ``assembled`` (or
         ``start``) pose."""
-        s = self.parts[name]
+        s = self.states[name]
         ref = s.assembled if reference == "assembled" else s.start
         M = self.part_pose(name)
         d = float(np.linalg.norm(M[:3, 3] - ref[:3, 3]))
         R = ref[:3, :3].T @ M[:3, :3]
         angle = math.acos(max(-1.0, min(1.0, (np.trace(R) - 1.0) / 2.0)))
         return d, angle
+
+    def parts(self) -> list[PartPose]:
+        """Every part now, in model order: its pose, assembled pose and supply pose
+        (None for a part that starts in place), base frames in the world frame."""
+        supply = supply_poses(self.assembly, self.tasks)
+        return [PartPose(n, matrix_frame(self.part_pose(n)), matrix_frame(s.assembled),
+                         matrix_frame(supply[n]) if n in supply and not s.static else None)
+                for n, s in self.states.items()]
 
     def tcp_frame(self) -> Frame:
         st = self.p.getLinkState(self.arm, self.tcp_link, computeForwardKinematics=True)
@@ -407,11 +439,11 @@ class Workcell:
         grasp = task.frames.get("grasp")
         comps = {c.name: c for c in self.assembly.components}
         name = task.active[0]
-        if grasp is None or name not in comps or name not in self.parts:
+        if grasp is None or name not in comps or name not in self.states:
             return self.tool_spec.opening
         mesh = component_mesh(comps[name], world=False)
         G = frame_matrix(grasp)
-        pts = (np.linalg.inv(G) @ self.parts[name].start @ np.c_[mesh.vertices, np.ones(len(mesh.vertices))].T)[:3]
+        pts = (np.linalg.inv(G) @ self.states[name].start @ np.c_[mesh.vertices, np.ones(len(mesh.vertices))].T)[:3]
         width = 2.0 * float(np.max(np.abs(pts[1])))
         return min(self.tool_spec.opening, width + 2.0 * float(self.config["gripper"]["open_margin"]))
 
@@ -422,7 +454,7 @@ class Workcell:
                         force=(float(force[0]), float(force[1]), float(force[2])),
                         torque=(float(torque[0]), float(torque[1]), float(torque[2])),
                         part_between_jaws=self.part_between_jaws(), part_tip=None, part_pose=self.located,
-                        emergency=False, destroy=destroy, tool=self.tool)
+                        emergency=False, destroy=destroy, tool=self.tool, fault=self.fault)
 
     def move(self, target: Frame, speed: float) -> None:
         self._start_motion(_Motion("move", target, speed))
@@ -463,11 +495,11 @@ class Workcell:
         """The camera's measurement of part ``name``'s base frame (world), with the
         configured Gaussian noise; None when it is outside the image or occluded."""
         self.motion = _Motion("hold", self.setpoint)
-        if name not in self.parts:
+        if name not in self.states:
             return None
         cam = self.config["camera"]
         M = self.part_pose(name)
-        s = self.parts[name]
+        s = self.states[name]
         centre = M @ np.r_[s.com_local, 1.0]
         if not self._in_view(centre[:3]):
             return None
@@ -488,7 +520,7 @@ class Workcell:
         """The TCP pose that holds part ``name`` at ``pose`` with the current task's grasp."""
         if self.task is None or "grasp" not in self.task.frames or name not in self.task.active:
             return matrix_frame(pose)
-        rel = np.linalg.inv(self.parts[name].start) @ frame_matrix(self.task.frames["grasp"])
+        rel = np.linalg.inv(self.states[name].start) @ frame_matrix(self.task.frames["grasp"])
         return matrix_frame(pose @ rel)
 
     def _in_view(self, point: np.ndarray) -> bool:
@@ -661,9 +693,9 @@ class Workcell:
     def _q(self) -> list[float]:
         return [float(st[0]) for st in self.p.getJointStates(self.arm, self.joints)]
 
-    def _ik(self, target: Frame, seed: list[float] | None = None, rounds: int = 8) -> list[float]:
+    def _ik(self, target: Frame, seed: list[float] | None = None, rounds: int = 8, iterations: int = 100) -> list[float]:
         return self.kin.ik(target, seed if seed is not None else self._q(), self.lower, self.upper, self.ranges,
-                           self.rest, self.opening / 2, rounds=rounds, nullspace=seed is None)
+                           self.rest, self.opening / 2, rounds=rounds, nullspace=seed is None, iterations=iterations)
 
     def _ik_error(self, target: Frame, q: list[float]) -> float:
         """TCP position error (m) of joint angles ``q`` against ``target``."""
@@ -695,8 +727,9 @@ class Workcell:
             sp = sp.interpolate(m.target, frac)
         else:
             sp = self._hybrid(sp, m, step)
-        q = self._ik(sp, seed=self.q_target, rounds=2)  # one control step away from the last solution
-        if self._ik_error(sp, q) > float(ctl["reach_tolerance"]):
+        # one control step away from the last solution: damped least squares converges in a few iterations
+        q = self._ik(sp, seed=self.q_target, rounds=2, iterations=100)
+        if self.steps % 5 == 0 and self._ik_error(sp, q) > float(ctl["reach_tolerance"]):
             self.fault = f"limit: the TCP path left the arm's reach at ({sp.x:.3f}, {sp.y:.3f}, {sp.z:.3f}) m"
             self.motion = _Motion("hold", self.setpoint)
             return
@@ -722,8 +755,12 @@ class Workcell:
         pos_axes = []
         for i, axis in enumerate(("tx", "ty", "tz")):
             if axis in m.free:
-                v[i] = float(ctl["force_gain"]) * (wrench[i] - applied_f[i])
                 limit = float(ctl["max_force_speed"])
+                if wrench[i] != 0.0 and applied_f[i] * np.sign(wrench[i]) < 0.5 * abs(wrench[i]):
+                    # not yet in contact along the axis: approach at the speed limit (a guarded approach)
+                    v[i] = float(np.sign(wrench[i])) * limit
+                else:
+                    v[i] = float(ctl["force_gain"]) * (wrench[i] - applied_f[i])
                 v[i] = max(-limit, min(limit, v[i])) * self.dt
             else:
                 pos_axes.append(i)
@@ -732,7 +769,7 @@ class Workcell:
             e[pos_axes] = err[pos_axes]
             n = float(np.linalg.norm(e))
             v += e if n <= step else e * (step / n)
-        new = sp.translated(tuple(R @ v))  # type: ignore[arg-type]
+        new = sp.translated(tuple(R @ v))
         rot_free = [i for i, a in enumerate(("rx", "ry", "rz")) if a in m.free]
         if rot_free:
             w = np.zeros(3)
@@ -779,7 +816,8 @@ class _Kinematics:
             self.p.resetJointState(self.arm, j, v)
 
     def ik(self, target: Frame, seed: Sequence[float], lower: list[float], upper: list[float], ranges: list[float],
-           rest: list[float], fingers: float, rounds: int = 8, nullspace: bool = True) -> list[float]:
+           rest: list[float], fingers: float, rounds: int = 8, nullspace: bool = True,
+           iterations: int = 100) -> list[float]:
         q = list(seed)
         goal = np.asarray(target.position)
         for k in range(rounds):
@@ -796,9 +834,9 @@ class _Kinematics:
             else:
                 # ... but does not converge onto the target; plain damped least squares from there does
                 sol = self.p.calculateInverseKinematics(self.arm, self.tcp_link, list(target.position), orn,
-                                                        maxNumIterations=100, residualThreshold=1e-8)
+                                                        maxNumIterations=iterations, residualThreshold=1e-8)
             q = [min(max(v, lo), hi) for v, lo, hi in zip(sol[:len(self.joints)], lower, upper, strict=True)]
-            if np.linalg.norm(self.tcp(q)[:3, 3] - goal) < 1e-5:
+            if k + 1 < rounds and np.linalg.norm(self.tcp(q)[:3, 3] - goal) < 1e-5:
                 break
         return q
 

@@ -1,0 +1,182 @@
+"""The pybullet workcell's physics against pybullet's own data (issue: simulation backend).
+
+Every test drives the workcell through the ``Robot`` interface, as a generated
+controller does, on the committed Cranfield controllers' task frames. Figures are
+printed (``pytest -s``) and the bench ``bench/sim_truth.py`` records them.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+from collections.abc import Iterator
+from typing import Any
+
+import numpy as np
+import pytest
+from pybullet_utils.bullet_client import BulletClient
+
+from highlap_mde._resources import data_dir
+from highlap_mde.model.resource import load
+from highlap_mde.runtime import Ef, run_task
+from highlap_mde.runtime.executor import execute_primitive
+from highlap_mde.runtime.geometry import TaskGeometry
+from highlap_mde.runtime.pose import Frame
+from highlap_mde.runtime.program import Move, Primitive
+from highlap_mde.runtime.report import Status
+from highlap_mde.sim import Workcell, truth
+from highlap_mde.sim.config import load_config
+
+pytestmark = pytest.mark.slow
+
+ROOT = data_dir("examples").parent if (data_dir("examples").parent / "generated").is_dir() else None
+ASSEMBLY = load(data_dir("examples") / "cranfield" / "cranfield.assembly.xmi")
+PENETRATION = -1e-4  # m: the deepest contact allowed
+
+
+def _tasks() -> tuple[Any, ...]:
+    from pathlib import Path
+
+    generated = Path(__file__).resolve().parents[1] / "generated"
+    sys.path.insert(0, str(generated))
+    try:
+        return tuple(importlib.import_module("cranfield.controller").TASKS)
+    finally:
+        sys.path.remove(str(generated))
+
+
+TASKS = _tasks()
+BY_PART = {t.active[0]: t for t in truth.supply_tasks(TASKS)}
+
+
+def _checked(cell: Workcell) -> None:
+    deepest = cell.statistics()["deepest_contact"]
+    print(f"deepest contact {deepest * 1000:.4f} mm")
+    assert deepest > PENETRATION, f"a contact {deepest * 1000:.3f} mm deep"
+
+
+@pytest.fixture
+def cell() -> Iterator[Workcell]:
+    with Workcell(ASSEMBLY, TASKS) as c:
+        yield c
+        _checked(c)
+
+
+def test_clearance_is_honoured() -> None:
+    """Spacer1's Shaft1 (r 4) over Sideplate1.Hole1 (r 4.3, clearance 0.3 mm), pushed down
+    at 5 N with its orientation held, its axis off the hole's by the error toward a tile
+    face: in below the clearance, stuck on the rim from clearance + 0.05 mm (the error
+    the part actually reached is what counts; measured threshold between 0.30 and 0.32 mm)."""
+    with Workcell(ASSEMBLY, TASKS, start_after=1) as c:
+        truth.pick(c, BY_PART["Spacer1"])
+        results = [truth.clearance_trial(c, BY_PART["Spacer1"], e * 1e-3) for e in (0.0, 0.15, 0.25, 0.35, 0.4)]
+        print([(round(r["actual_error_mm"], 3), r["inserted"], round(r["depth_mm"], 2)) for r in results])
+        for r in results:
+            if r["actual_error_mm"] < 0.29:
+                assert r["inserted"], r
+            elif r["actual_error_mm"] > 0.35:
+                assert not r["inserted"], r
+        assert sum(r["actual_error_mm"] < 0.29 for r in results) >= 3
+        assert sum(r["actual_error_mm"] > 0.35 for r in results) >= 1
+        _checked(c)
+
+
+def test_the_sensor_tells_the_truth_and_the_hybrid_move_holds_its_force(cell: Workcell) -> None:
+    r = truth.press_and_slide(cell, BY_PART["Pendulum"], force=10.0, slide_speed=0.01, seconds=1.0)
+    print(r)
+    assert r["ft_error_n"] <= max(0.5, 0.05 * r["contact_force_n"])
+    assert 9.0 <= r["hybrid_force_min_n"] and r["hybrid_force_max_n"] <= 11.0
+    assert r["slide_speed_mm_s"] == pytest.approx(10.0, rel=0.1)
+
+
+def test_a_held_plate_in_free_motion_reads_no_force(cell: Workcell) -> None:
+    worst = truth.free_motion_force(cell, BY_PART["Sideplate1"])  # 0.8021 kg
+    print(f"free motion |F| <= {worst:.3f} N")
+    assert worst < 0.5
+
+
+def test_a_guarded_move_stops_within_five_control_steps(cell: Workcell) -> None:
+    r = truth.guarded_stop(cell, BY_PART["Spacer1"])
+    print(r)
+    assert r["status"] == Status.OK and r["guarded_stop_steps"] is not None
+    assert r["guarded_stop_steps"] <= 5
+
+
+@pytest.mark.parametrize("part", sorted(BY_PART))
+def test_each_part_is_picked_lifted_and_held(cell: Workcell, part: str) -> None:
+    r = truth.grasp_slip(cell, BY_PART[part], lift=0.1, hold=2.0)
+    print(r)
+    assert r["held"] and r["between_jaws"]
+    assert r["lifted_mm"] == pytest.approx(100.0, abs=2.0)
+    assert r["slip_mm"] < 0.5
+
+
+def test_closing_on_nothing_reads_no_part(cell: Workcell) -> None:
+    cell.begin_task(BY_PART["Spacer1"])
+    r = truth.close_on_nothing(cell)
+    assert r == {"gripper_closed": True, "part_between_jaws": False, "held": False}
+
+
+def test_a_target_out_of_reach_is_a_limit_failure(cell: Workcell) -> None:
+    task = BY_PART["Spacer1"]
+    far = Frame(1.5, 0.0, 0.3, 0.0, 1.0, 0.0, 0.0)
+    never = Ef("gripper") >= 1000.0  # only the robot's refusal ends it
+    out = execute_primitive(cell, TaskGeometry(task), Primitive("far", Move("far", far), goal=never))
+    assert out.status == Status.LIMIT and "reach" in out.message
+    assert cell.tcp_frame().distance(far) > 1.0
+
+
+def test_locate_object_sees_a_part_and_not_one_out_of_view() -> None:
+    config = load_config()
+    config["camera"]["noise_position"] = 0.0005
+    with Workcell(ASSEMBLY, TASKS, config, seed=3) as c:
+        seen = c.locate_object("Spacer1")
+        assert seen is not None
+        true = c.part_pose("Spacer1")[:3, 3]
+        assert 0.0 < np.linalg.norm(np.asarray(seen.position) - true) < 0.003
+    config["camera"]["target"] = [2.0, -0.25, 0.9]  # looking away from the table, level
+    with Workcell(ASSEMBLY, TASKS, config) as c:
+        assert c.locate_object("Spacer1") is None
+
+
+class _Watch(BulletClient):  # type: ignore[misc]
+    """A pybullet client that records every reset* call once armed."""
+
+    def __init__(self) -> None:
+        super().__init__(pybullet_mode())
+        self.armed = False
+        self.resets: list[str] = []
+
+    def __getattr__(self, name: str) -> Any:
+        if name.startswith("reset") and self.__dict__.get("armed"):
+            self.resets.append(name)
+        return super().__getattr__(name)
+
+
+def pybullet_mode() -> int:
+    import pybullet
+
+    return int(pybullet.DIRECT)
+
+
+def test_no_part_is_teleported_while_a_task_runs() -> None:
+    client = _Watch()
+    cell = Workcell(ASSEMBLY, TASKS, client=client)
+    try:
+        client.armed = True
+        report = run_task(cell, BY_PART["Spacer1"])
+        print(report.status, report.message, len(report.outcomes), "primitive runs")
+        assert len(report.outcomes) >= 5  # it grasped, transferred and reached the hole
+        assert client.resets == []
+        _checked(cell)
+    finally:
+        cell.close()
+
+
+def test_the_assembled_product_settles_and_stays() -> None:
+    with Workcell(ASSEMBLY, TASKS, start_after=len(TASKS)) as c:
+        r = truth.rest_drift(c, seconds=5.0)
+        print({k: v for k, v in r.items() if k != "pieces"}, r["pieces"])
+        assert r["rest_drift_mm"] < 0.1
+        assert r["assembled_error_mm"] < 0.1
+        _checked(c)

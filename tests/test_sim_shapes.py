@@ -1,0 +1,125 @@
+"""The simulator's collision shapes: primitive pieces from the CSG, holes as rings of box tiles."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pybullet
+import pytest
+import trimesh
+from manifold3d import Manifold, OpType
+
+from highlap_mde._resources import data_dir
+from highlap_mde.geometry.csg import component_mesh, to_manifold
+from highlap_mde.model.resource import load
+from highlap_mde.sim.config import SimulationConfigError, load_config
+from highlap_mde.sim.shapes import hole_tiles_extra_mm, mass_properties, ring_tiles, sim_pieces
+from highlap_mde.sim.urdf import part_urdf
+
+CRANFIELD = load(data_dir("examples") / "cranfield" / "cranfield.assembly.xmi")
+PARTS = {c.name: c for c in CRANFIELD.components}
+
+
+def _union(pieces: list) -> Manifold:
+    meshes = []
+    for p in pieces:
+        if p.kind == "box":
+            m = trimesh.creation.box(extents=2 * np.asarray(p.size))
+        else:
+            m = trimesh.creation.cylinder(radius=p.size[0], height=p.size[1], sections=256)
+        m.apply_transform(p.pose)
+        meshes.append(to_manifold(m))
+    return Manifold.batch_boolean(meshes, OpType.Add)
+
+
+@pytest.mark.parametrize("name", sorted(PARTS))
+def test_pieces_are_the_solid_with_its_holes_open(name: str) -> None:
+    comp = PARTS[name]
+    pieces = sim_pieces(comp, 16)
+    assert all(p.kind in ("box", "cylinder") for p in pieces), "Cranfield's CSG is primitive: no mesh pieces"
+    exact = to_manifold(component_mesh(comp, world=False))
+    union = _union(pieces)
+    extra = (union - exact).volume() * 1e9  # mm^3 of pieces outside the solid
+    missing = (exact - union).volume() * 1e9
+    # the exact mesh circumscribes each hole with many sides, the tiles with 16: the corners of the
+    # 16-gon are the only material the pieces leave out; cylinders are meshed finer here than there
+    corner_area = sum(r * r * (16 * math.tan(math.pi / 16) - math.pi) for r in _hole_radii(comp))
+    assert extra < 12.0, f"{name}: {extra:.2f} mm^3 of pieces outside the solid"
+    assert missing <= corner_area * 1e6 * 12.0 + 0.5, f"{name}: {missing:.2f} mm^3 of the solid not covered"
+
+
+def _hole_radii(comp) -> list[float]:
+    if comp.solid.eClass.name != "Difference":
+        return []
+    return [op.radius for op in list(comp.solid.operands)[1:]]
+
+
+def test_piece_counts_stay_small() -> None:
+    counts = {n: len(sim_pieces(c, 16)) for n, c in PARTS.items()}
+    assert counts["Spacer1"] == 3 and counts["Axis"] == 4 and counts["Base"] == 4
+    assert counts["Sideplate1"] == 5 * 16 + 12  # five rings and the plate around them
+    assert sum(counts.values()) < 400  # the exact decomposition gives 664
+
+
+@pytest.mark.parametrize("n", [8, 12, 16, 24])
+def test_ring_tiles_touch_the_hole_and_stay_in_their_cell(n: int) -> None:
+    r, a = 0.0043, 0.0086
+    tiles = ring_tiles(r, a, n)
+    assert len(tiles) == n
+    normals = np.array([[math.cos(2 * math.pi * k / n), math.sin(2 * math.pi * k / n)] for k in range(n)])
+    grid = np.linspace(-1.0, 1.0, 41)
+    touching = np.zeros(n, bool)
+    for cu, cv, hr, ht, angle in tiles:
+        radial = np.array([math.cos(angle), math.sin(angle)])
+        tangent = np.array([-math.sin(angle), math.cos(angle)])
+        pts = np.array([[cu, cv] + sr * hr * radial + st * ht * tangent for sr in grid for st in grid])
+        support = pts @ normals.T  # every point of a tile lies outside the n-gon ...
+        assert (support.max(axis=1) >= r - 1e-12).all()
+        assert np.abs(pts).max() <= a + 1e-12  # ... and inside its square cell
+        touching |= np.isclose(support, r, atol=1e-12).any(axis=0) & (np.abs(pts @ np.array([[0, -1], [1, 0]]) @ normals.T) <= r * math.tan(math.pi / n) + 1e-12).any(axis=0)
+    assert touching.all(), "every face of the n-gon is a tile's face"
+    # the faces' planes: the hole is the regular n-gon circumscribed about the circle
+    assert hole_tiles_extra_mm(r, n) == pytest.approx(1000 * r * (1 / math.cos(math.pi / n) - 1))
+
+
+def test_a_part_urdf_keeps_every_piece_and_the_solids_inertia(tmp_path) -> None:
+    comp = PARTS["Sideplate1"]
+    pieces = sim_pieces(comp, 16)
+    mp = mass_properties(comp)
+    assert mp.mass == pytest.approx(0.8021)
+    urdf = tmp_path / "plate.urdf"
+    urdf.write_text(part_urdf("plate", pieces, mp, [], (1, 1, 1, 1), static=False), encoding="utf-8")
+    client = pybullet.connect(pybullet.DIRECT)
+    try:
+        body = pybullet.loadURDF(str(urdf), flags=pybullet.URDF_USE_INERTIA_FROM_FILE, physicsClientId=client)
+        # createCollisionShapeArray silently keeps only 16 children; the URDF loader keeps all
+        assert len(pybullet.getCollisionShapeData(body, -1, physicsClientId=client)) == len(pieces) > 16
+        info = pybullet.getDynamicsInfo(body, -1, physicsClientId=client)
+        assert info[0] == pytest.approx(0.8021)
+        assert sorted(info[2]) == pytest.approx(sorted(mp.principal), rel=1e-6)
+    finally:
+        pybullet.disconnect(client)
+
+
+def test_a_workcell_description_without_a_block_is_a_located_error(tmp_path) -> None:
+    bad = tmp_path / "workcell.json"
+    data = load_config()
+    del data["physics"]
+    import json
+
+    bad.write_text(json.dumps(data), encoding="utf-8")
+    with pytest.raises(SimulationConfigError) as err:
+        load_config(bad)
+    assert str(bad) in str(err.value) and "physics" in str(err.value)
+    bad.write_text("{", encoding="utf-8")
+    with pytest.raises(SimulationConfigError) as err:
+        load_config(bad)
+    assert f"{bad}:1" in str(err.value)
+
+
+def test_a_coarse_time_step_is_refused() -> None:
+    data = load_config()
+    data["physics"]["time_step"] = 1 / 240
+    with pytest.raises(SimulationConfigError, match="time_step"):
+        load_config(data)
