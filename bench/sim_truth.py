@@ -51,15 +51,18 @@ def measure(log: Any) -> dict[str, Any]:
         cell.close()
 
     out: dict[str, Any] = {"clearance_mm": 0.3}
-    log("clearance sweep (Spacer1 over Sideplate1.Hole1, 5 N, orientation held)")
-    cell = Workcell(assembly, tasks, start_after=1)
+    log("clearance sweep (Spacer1 over Sideplate1.Hole1 clamped, 5 N, orientation held)")
+    cell = Workcell(assembly, tasks, start_after=1, clamped=("Sideplate1",))
     truth.pick(cell, by_part["Spacer1"])
     errors = [0.0, 0.1, 0.2, 0.25, 0.28, 0.3, 0.31, 0.32, 0.33, 0.34, 0.35, 0.4]
-    sweep = [truth.clearance_trial(cell, by_part["Spacer1"], e * 1e-3) for e in errors]
+    sweep = [truth.clearance_trial(cell, by_part["Spacer1"], e * 1e-3, "Sideplate1") for e in errors]
     done(cell)
-    first_out = next((r["error_mm"] for r in sweep if not r["inserted"]), None)
-    last_in = max((r["error_mm"] for r in sweep if r["inserted"]), default=None)
-    out["clearance_sweep"] = [{"error_mm": r["error_mm"], "inserted": r["inserted"]} for r in sweep]
+    # the tip's actual lateral error decides: the threshold lies between the largest error that
+    # went in and the smallest that stuck on the rim
+    last_in = max((r["actual_error_mm"] for r in sweep if r["inserted"]), default=None)
+    first_out = min((r["actual_error_mm"] for r in sweep if not r["inserted"]), default=None)
+    out["clearance_sweep"] = [{k: r[k] for k in ("error_mm", "actual_error_mm", "inserted", "depth_mm")}
+                              for r in sweep]
     out["clearance_threshold_mm"] = first_out
     out["clearance_last_in_mm"] = last_in
 

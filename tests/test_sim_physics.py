@@ -18,7 +18,7 @@ from pybullet_utils.bullet_client import BulletClient
 
 from highlap_mde._resources import data_dir
 from highlap_mde.model.resource import load
-from highlap_mde.runtime import Ef, run_task
+from highlap_mde.runtime import Ef, run_program
 from highlap_mde.runtime.executor import execute_primitive
 from highlap_mde.runtime.geometry import TaskGeometry
 from highlap_mde.runtime.pose import Frame
@@ -63,13 +63,16 @@ def cell() -> Iterator[Workcell]:
 
 
 def test_clearance_is_honoured() -> None:
-    """Spacer1's Shaft1 (r 4) over Sideplate1.Hole1 (r 4.3, clearance 0.3 mm), pushed down
-    at 5 N with its orientation held, its axis off the hole's by the error toward a tile
-    face: in below the clearance, stuck on the rim from clearance + 0.05 mm (the error
-    the part actually reached is what counts; measured threshold between 0.30 and 0.32 mm)."""
-    with Workcell(ASSEMBLY, TASKS, start_after=1) as c:
+    """Spacer1's Shaft1 (r 4) over Sideplate1.Hole1 (r 4.3, clearance 0.3 mm; the plate
+    clamped in place), pushed down at 5 N with the TCP's orientation and lateral position
+    held, the peg's tip off the hole's axis toward a tile face: in below the clearance,
+    stuck on the rim from clearance + 0.05 mm. The error the tip actually reached counts.
+    ``bench/sim_truth.py`` sweeps the band between (measured: in up to 0.31 mm, and up to
+    0.34 mm forced over the rim with a 0.11 mm deep contact; stuck from 0.36 mm)."""
+    with Workcell(ASSEMBLY, TASKS, start_after=1, clamped=("Sideplate1",)) as c:
         truth.pick(c, BY_PART["Spacer1"])
-        results = [truth.clearance_trial(c, BY_PART["Spacer1"], e * 1e-3) for e in (0.0, 0.15, 0.25, 0.35, 0.4)]
+        results = [truth.clearance_trial(c, BY_PART["Spacer1"], e * 1e-3, "Sideplate1")
+                   for e in (0.0, 0.15, 0.25, 0.4, 0.45)]
         print([(round(r["actual_error_mm"], 3), r["inserted"], round(r["depth_mm"], 2)) for r in results])
         for r in results:
             if r["actual_error_mm"] < 0.29:
@@ -77,7 +80,7 @@ def test_clearance_is_honoured() -> None:
             elif r["actual_error_mm"] > 0.35:
                 assert not r["inserted"], r
         assert sum(r["actual_error_mm"] < 0.29 for r in results) >= 3
-        assert sum(r["actual_error_mm"] > 0.35 for r in results) >= 1
+        assert sum(r["actual_error_mm"] > 0.35 for r in results) >= 2
         _checked(c)
 
 
@@ -164,9 +167,9 @@ def test_no_part_is_teleported_while_a_task_runs() -> None:
     cell = Workcell(ASSEMBLY, TASKS, client=client)
     try:
         client.armed = True
-        report = run_task(cell, BY_PART["Spacer1"])
+        report = run_program(cell, "cranfield", [BY_PART["Spacer1"]]).tasks[0]
         print(report.status, report.message, len(report.outcomes), "primitive runs")
-        assert len(report.outcomes) >= 5  # it grasped, transferred and reached the hole
+        assert len(report.outcomes) >= 6  # it homed, grasped, transferred and reached the hole
         assert client.resets == []
         _checked(cell)
     finally:

@@ -187,39 +187,52 @@ def guarded_stop(cell: Workcell, task: TaskSpec, speed: float = 0.1) -> dict[str
             "guarded_stop_steps": (stop - first[0] + 1) if first else None, "peak_force_n": out.peak_force}
 
 
-def clearance_trial(cell: Workcell, task: TaskSpec, error: float, force: float = 5.0,
+def clearance_trial(cell: Workcell, task: TaskSpec, error: float, plate: str, force: float = 5.0,
                     seconds: float = 1.5) -> dict[str, Any]:
     """The task's peg (already held) over its hole with its axis ``error`` m off the hole's
-    along world x (toward a face of the hole's tile ring; the part's own offset in the
-    jaws corrected once, the error reached reported as ``actual_error_mm``), pushed down
+    along world x (toward a face of the hole's tile ring), measured at the part's tip (its
+    offset in the jaws corrected, the error reached reported as ``actual_error_mm``), pushed down
     by a HybridMove at ``force`` N, orientation held: did it go in (3 mm below the entry)?"""
     f = task.frames
     name = task.active[0]
     hole = f["hole"]
-    axis = cell.states[name].assembled[:2, 3]
+    # the hole's axis where the plate is now (a push on the rim may shift it on its supports)
+    hole_in_plate = np.linalg.inv(cell.states[plate].assembled) @ cell.states[name].assembled[:, 3]
+
+    def axis() -> np.ndarray:
+        return np.asarray((cell.part_pose(plate) @ hole_in_plate)[:2])
+
     want = np.array([error, 0.0])
+    # the part's point at the task's tip (its leading end), in the part's frame as it is held
+    tip_world = frame_matrix(cell.tcp_frame() @ task.tip)[:, 3]
+    tip = np.linalg.inv(cell.part_pose(name)) @ tip_world
+
+    def lateral() -> np.ndarray:
+        return np.asarray((cell.part_pose(name) @ tip)[:2]) - axis()
+
     start = hole.translated((error, 0.0, 0.001))
     _go(cell, start.translated((0.0, 0.0, 0.01)), 0.05)
     # the part sits in the jaws a little off the TCP and the arm settles within a few hundredths
-    # of a millimetre: aim the part, not the TCP (measured and corrected up to three times)
-    for _ in range(3):
+    # of a millimetre: aim the part, not the TCP (measured where the push starts, corrected)
+    _go(cell, start, 0.01)
+    for _ in range(5):
         run_until(cell, 0.3)
-        off = cell.part_pose(name)[:2, 3] - axis - want
-        if float(np.linalg.norm(off)) < 1e-5:
+        off = lateral() - want
+        if float(np.linalg.norm(off)) < 5e-6:
             break
         start = start.translated((-float(off[0]), -float(off[1]), 0.0))
-        _go(cell, start.translated((0.0, 0.0, 0.01)), 0.02)
-    _go(cell, start, 0.01)
-    run_until(cell, 0.2)
+        _go(cell, start, 0.005)
     pose = cell.part_pose(name)
     z0 = pose[2, 3]
-    actual = float(np.linalg.norm(pose[:2, 3] - axis))
+    actual = float(np.linalg.norm(lateral()))
     cell.hybrid_move(start, 0.01, Frame(), Frame(), ("tz",), (0.0, 0.0, -force, 0.0, 0.0, 0.0))
     run_until(cell, seconds)
     depth = z0 - cell.part_pose(name)[2, 3]
     inside = bool(depth > 0.003)
     _go(cell, start.translated((0.0, 0.0, 0.01)), 0.02)
+    moved = float(np.linalg.norm(cell.part_pose(plate)[:3, 3] - cell.states[plate].start[:3, 3]))
     return {"error_mm": error * 1000.0, "actual_error_mm": actual * 1000.0, "inserted": inside,
+            "plate_moved_mm": moved * 1000.0,
             "depth_mm": float(depth) * 1000.0}
 
 

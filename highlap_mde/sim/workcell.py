@@ -165,11 +165,13 @@ class Workcell:
     the parts of the first ``k`` tasks at their assembled poses and the others at
     their supply poses, and a camera; then it lets the start state settle.
     ``client`` may be a ``BulletClient`` (or a wrapper of one) to build in;
-    ``gui`` opens pybullet's window.
+    ``gui`` opens pybullet's window; ``clamped`` names parts that start in place and
+    are clamped there like the fixed component (to test one fit in isolation).
     """
 
     def __init__(self, assembly: Any, tasks: Sequence[TaskSpec], config: Mapping[str, Any] | str | Path | None = None,
-                 *, start_after: int = 0, seed: int = 0, client: Any = None, gui: bool = False) -> None:
+                 *, start_after: int = 0, seed: int = 0, client: Any = None, gui: bool = False,
+                 clamped: Sequence[str] = ()) -> None:
         self.config = load_config(config)
         self.assembly = assembly
         self.tasks = tuple(tasks)
@@ -203,6 +205,7 @@ class Workcell:
                                     jointFeedbackMode=pybullet.JOINT_FEEDBACK_IN_WORLD_SPACE)
         self._build_table()
         self.states: dict[str, PartState] = {}
+        self.clamped = set(clamped)
         self._build_parts(start_after)
         self._build_arm()
         self._filter = np.zeros(6)
@@ -243,22 +246,23 @@ class Workcell:
                     fn.write_text("".join(f"v {x:.9g} {y:.9g} {z:.9g}\n" for x, y, z in piece.vertices), encoding="utf-8")
                     meshes.append(str(fn))
             urdf = self._dir / f"{comp.name}.urdf"
-            urdf.write_text(part_urdf(comp.name, pieces, mp, meshes, palette[i % len(palette)], bool(comp.fixed)),
+            fixed = bool(comp.fixed) or comp.name in self.clamped
+            urdf.write_text(part_urdf(comp.name, pieces, mp, meshes, palette[i % len(palette)], fixed),
                             encoding="utf-8")
             assembled = to_matrix(comp.base)
-            in_place = bool(comp.fixed) or comp.name in done or comp.name not in supply
+            in_place = fixed or comp.name in done or comp.name not in supply
             start = assembled.copy() if in_place else supply[comp.name].copy()
             start[2, 3] += (levels.get(comp.name, 0) if in_place else 0) * float(phys["start_gap"])
             pos, orn = _pq(start)
-            body = self.p.loadURDF(str(urdf), pos, orn, useFixedBase=bool(comp.fixed),
+            body = self.p.loadURDF(str(urdf), pos, orn, useFixedBase=fixed,
                                    flags=pybullet.URDF_USE_INERTIA_FROM_FILE)
             friction = float(comp.friction) if comp.friction else 0.3
             # Bullet multiplies the two bodies' coefficients: sqrt makes two equal parts meet with the model's value
             self.p.changeDynamics(body, -1, collisionMargin=self.margin, lateralFriction=math.sqrt(friction),
                                   activationState=pybullet.ACTIVATION_STATE_ENABLE_SLEEPING
                                   if phys["sleeping"] else pybullet.ACTIVATION_STATE_DISABLE_SLEEPING)
-            self.states[comp.name] = PartState(comp.name, body, 0.0 if comp.fixed else float(comp.mass), mp.com,
-                                              assembled, start, bool(comp.fixed), len(pieces))
+            self.states[comp.name] = PartState(comp.name, body, 0.0 if fixed else float(comp.mass), mp.com,
+                                              assembled, start, fixed, len(pieces))
         self._by_body = {s.body: s for s in self.states.values()}
 
     def _tool_model(self) -> Any:
@@ -682,9 +686,13 @@ class Workcell:
     # ------------------------------------------------------------------ control
     def _reachable(self, target: Frame) -> str | None:
         """None when the arm reaches ``target`` within its joint limits, else why not."""
-        q = self._ik(target)
-        err = self._ik_error(target, q)
         tol = float(self.config["control"]["reach_tolerance"])
+        err = math.inf
+        for seed in (self._q(), self.rest):  # from where the arm is, else from its rest pose
+            q = self.kin.ik(target, seed, self.lower, self.upper, self.ranges, self.rest, self.opening / 2)
+            err = min(err, self._ik_error(target, q))
+            if err <= tol:
+                break
         if err > tol:
             return (f"limit: the TCP target ({target.x:.3f}, {target.y:.3f}, {target.z:.3f}) m is out of the arm's "
                     f"reach within its joint limits (IK misses it by {err * 1000:.1f} mm)")
