@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import hashlib
+import importlib
 import importlib.util
 import threading
 import time
@@ -121,6 +122,10 @@ def run_stages(args: argparse.Namespace, log: Log, start: str = "plan") -> Outco
     elif importlib.util.find_spec("highlap_mde.sim") is None:
         stages.append({"stage": "simulate", "ok": None, "built": False})
         lines.append("simulate: the pybullet workcell is not built yet, skipped")
+    elif not importlib.import_module("highlap_mde.sim").ASSEMBLES_PROGRAMS:
+        stages.append({"stage": "simulate", "ok": None, "built": True, "assembles_programs": False})
+        lines.append("simulate: the pybullet workcell does not yet assemble whole programs, skipped "
+                     "(highlap simulate runs them on it)")
     else:
         t = time.perf_counter()
         program = out / "generated" / name

@@ -32,7 +32,8 @@ from typing import Any
 
 import numpy as np
 
-from highlap_mde.geometry.csg import component_mesh, convex_pieces
+from highlap_mde.geometry.convex import convex_pieces
+from highlap_mde.geometry.csg import component_mesh
 from highlap_mde.model.frames import rot_to_quat, to_matrix
 
 __all__ = ["Piece", "MassProperties", "sim_pieces", "mass_properties", "ring_tiles", "hole_tiles_extra_mm"]
