@@ -553,7 +553,7 @@ class Workcell:
         self.steps += 1
         self._grasp_check()
         self.wall += time.perf_counter() - started
-        if self.steps % 25 == 0:
+        if self.steps % 5 == 0:  # every 20 ms: contact count and the deepest contact
             points = self.p.getContactPoints()
             self.contact_samples.append(len(points))
             if points:
