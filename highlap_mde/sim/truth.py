@@ -131,7 +131,7 @@ def press_and_slide(cell: Workcell, task: TaskSpec, force: float = 10.0, slide_s
     down = (0.0, 0.0, -force)
     world = Frame()
     cell.hybrid_move(here, 0.05, Frame(), world, ("tz",), (*down, 0.0, 0.0, 0.0))
-    run_until(cell, 3.0, lambda: abs(cell.read().force[2] - force) < 0.5)
+    run_until(cell, 8.0, lambda: abs(cell.read().force[2] - force) < 0.5)
     run_until(cell, 0.5)
     # the sensor is low-pass filtered, the contact forces are one step's: compare over 0.1 s
     readings, contacts = [], []
@@ -156,6 +156,7 @@ def press_and_slide(cell: Workcell, task: TaskSpec, force: float = 10.0, slide_s
             "hybrid_force_mean_n": float(fz.mean()), "hybrid_force_min_n": float(fz.min()),
             "hybrid_force_max_n": float(fz.max()),
             "hybrid_force_error_pct": float(np.max(np.abs(fz - force)) / force * 100.0),
+            "hybrid_within_1n_pct": float(np.mean(np.abs(fz - force) <= 1.0) * 100.0),
             "slide_speed_mm_s": float(moved / seconds * 1000.0),
             "hybrid_force_trace_n": [round(float(x), 2) for x in fz[::10]]}
 
