@@ -296,3 +296,18 @@ def test_the_progress_names_the_task_and_its_primitive(tmp_path: Path) -> None:
     labels = {p.label for p in program.tasks[2].primitives}
     assert set(commands) <= labels | {"Move init"}, set(commands) - labels
     assert "Inserting peg" in commands and "Locate part" in commands
+
+
+def test_a_video_the_backend_cannot_render_is_said(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    code = main(["simulate", str(CRANFIELD), "--backend", "kinematic", "--task", "1", "-o", str(tmp_path),
+                 "--video", str(tmp_path / "run.gif")])
+    assert code == 0 and not (tmp_path / "run.gif").exists()
+    assert "no video written" in capsys.readouterr().out
+
+
+def test_gui_without_a_display_is_bad_usage(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                            monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    assert main(["simulate", str(CRANFIELD), "--gui", "-o", str(tmp_path)]) == 2
+    assert "needs a display" in capsys.readouterr().err

@@ -18,6 +18,7 @@ import argparse
 import importlib
 import importlib.util
 import math
+import os
 import sys
 import tempfile
 from collections.abc import Callable
@@ -86,6 +87,9 @@ def _settings(args: argparse.Namespace) -> SimulationSettings:
         if video.suffix.lower() == ".mp4" and not mp4_available():
             raise UsageError("--video .mp4 needs the imageio-ffmpeg package (pip install imageio-ffmpeg); "
                              "a .gif needs nothing more")
+    if args.gui and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise UsageError("--gui opens pybullet's window and needs a display (DISPLAY is not set); "
+                         "without it the run is headless and --video FILE records it")
     if args.backend == "kinematic" and (mm or deg or args.locate_noise or args.gui):
         raise UsageError("the kinematic test robot has no feeder, camera or window: "
                          "--noise, --locate-noise and --gui need --backend workcell")
@@ -248,7 +252,7 @@ def summary(doc: dict[str, Any]) -> str:
 def simulate_outcome(result: SimulationResult, output: Path) -> Outcome:
     doc = dict(result.document)
     doc["output"] = str(output)
-    text = summary(doc) + f"\nreport: {output / 'report.html'}"
+    text = "\n".join([summary(doc), *doc.get("notes", []), f"report: {output / 'report.html'}"])
     return Outcome(doc, text, 0 if result.ok else 1)
 
 

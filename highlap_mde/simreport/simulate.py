@@ -173,10 +173,13 @@ def simulate(program: Program, robot: Robot, scene: Scene | None, output: Path,
         document["failure"] = {"task": "", "primitive": "", "status": "not_in_place",
                                "condition": "", "message": f"parts not in their assembled pose: "
                                                            f"{', '.join(misplaced)}"}
+    document["notes"] = []
     if s.video is not None and video:
         write_video(video, s.video, s.video_hz)
         files.append(s.video)
         document["video"] = _relative(s.video, output)
+    elif s.video is not None:
+        document["notes"].append(f"no video written to {s.video}: this backend renders no pictures")
     report_files = [output / "report.json", output / "report.html"]
     document["files"] = [{"path": str(p), "bytes": p.stat().st_size} for p in files]
     write_report(document, output)
