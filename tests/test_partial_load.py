@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import os
+import re
 from pathlib import Path
+
+import pytest
 
 from highlap_mde.model.resource import ModelSet, is_partial
 from highlap_mde.planning import PlanOptions, plan
@@ -14,14 +18,29 @@ REPO = Path(__file__).resolve().parent.parent
 CRANFIELD = REPO / "examples" / "cranfield" / "cranfield.assembly.xmi"
 
 
-def _saved(tmp_path: Path, k: int = 3) -> Path:
+@pytest.fixture(scope="module")
+def planned(tmp_path_factory: pytest.TempPathFactory) -> bytes:
+    """The saved AND/OR graph of Cranfield with its three best plans (planned once)."""
     models = ModelSet()
-    graph = plan(models.load(CRANFIELD), PlanOptions(k_best=k, best_only=False))
-    return models.save(graph, tmp_path / "cranfield.andor.xmi")
+    graph = plan(models.load(CRANFIELD), PlanOptions(k_best=3, best_only=False))
+    return models.save(graph, tmp_path_factory.mktemp("plan") / "cranfield.andor.xmi").read_bytes()
 
 
-def test_the_plans_classify_as_from_the_whole_graph(tmp_path: Path) -> None:
-    saved = _saved(tmp_path)
+def _copy(planned: bytes, tmp_path: Path) -> Path:
+    """The saved graph copied into ``tmp_path``, its references made relative to there."""
+    text = planned.decode()
+    rel = os.path.relpath(CRANFIELD, tmp_path).replace(os.sep, "/")
+    text = re.sub(r'href="[^"#]*cranfield\.assembly\.xmi#', f'href="{rel}#', text)
+    text = re.sub(r'xsi:schemaLocation="(\S+) [^"]*"',
+                  lambda m: f'xsi:schemaLocation="{m.group(1)} '
+                            f'{os.path.relpath(REPO / "metamodel" / "andor.ecore", tmp_path)}"', text)
+    out = tmp_path / "cranfield.andor.xmi"
+    out.write_text(text)
+    return out
+
+
+def test_the_plans_classify_as_from_the_whole_graph(planned: bytes, tmp_path: Path) -> None:
+    saved = _copy(planned, tmp_path)
     whole = ModelSet().load(saved)
     part, planned = load_plan(saved, ModelSet())
     assert not planned and is_partial(part) and not is_partial(whole)
@@ -32,10 +51,10 @@ def test_the_plans_classify_as_from_the_whole_graph(tmp_path: Path) -> None:
         assert program_document(classify(part, rank=rank)) == program_document(classify(whole, rank=rank))
 
 
-def test_lines_stay_those_of_the_file(tmp_path: Path) -> None:
+def test_lines_stay_those_of_the_file(planned: bytes, tmp_path: Path) -> None:
     from highlap_mde.model.resource import location
 
-    saved = _saved(tmp_path, k=1)
+    saved = _copy(planned, tmp_path)
     part, _ = load_plan(saved, ModelSet())
     lines = saved.read_text().splitlines()
     for h in part.plans[0].hyperarcs:
@@ -43,8 +62,8 @@ def test_lines_stay_those_of_the_file(tmp_path: Path) -> None:
         assert f'xmi:id="{h._internal_id}"' in lines[line - 1]
 
 
-def test_a_partial_graph_is_never_saved_over_a_file(tmp_path: Path) -> None:
-    saved = _saved(tmp_path, k=1)
+def test_a_partial_graph_is_never_saved_over_a_file(planned: bytes, tmp_path: Path) -> None:
+    saved = _copy(planned, tmp_path)
     before = saved.read_bytes()
     models = ModelSet()
     part, _ = load_plan(saved, models)
@@ -55,12 +74,10 @@ def test_a_partial_graph_is_never_saved_over_a_file(tmp_path: Path) -> None:
     assert len(whole.load(other).hyperarcs) == len(ModelSet().load(saved).hyperarcs)
 
 
-def test_a_bad_plan_element_is_still_located(tmp_path: Path) -> None:
-    import pytest
-
+def test_a_bad_plan_element_is_still_located(planned: bytes, tmp_path: Path) -> None:
     from highlap_mde.errors import ValidationError
 
-    saved = _saved(tmp_path, k=1)
+    saved = _copy(planned, tmp_path)
     text = saved.read_text()
     graph = ModelSet().load(saved)
     first = graph.plans[0].hyperarcs[0]._internal_id
