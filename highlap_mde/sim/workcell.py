@@ -134,6 +134,8 @@ class PartState:
     start: np.ndarray
     static: bool
     pieces: int
+    #: where the tasks expect the part to start (``start`` differs by the feeder noise)
+    nominal: np.ndarray = field(default_factory=lambda: np.eye(4))
 
 
 @dataclass(frozen=True)
@@ -253,6 +255,9 @@ class Workcell:
             in_place = fixed or comp.name in done or comp.name not in supply
             start = assembled.copy() if in_place else supply[comp.name].copy()
             start[2, 3] += (levels.get(comp.name, 0) if in_place else 0) * float(phys["start_gap"])
+            nominal = start.copy()
+            if not in_place:
+                start = self._fed(start)
             pos, orn = _pq(start)
             body = self.p.loadURDF(str(urdf), pos, orn, useFixedBase=fixed,
                                    flags=pybullet.URDF_USE_INERTIA_FROM_FILE)
@@ -262,8 +267,23 @@ class Workcell:
                                   activationState=pybullet.ACTIVATION_STATE_ENABLE_SLEEPING
                                   if phys["sleeping"] else pybullet.ACTIVATION_STATE_DISABLE_SLEEPING)
             self.states[comp.name] = PartState(comp.name, body, 0.0 if fixed else float(comp.mass), mp.com,
-                                              assembled, start, fixed, len(pieces))
+                                              assembled, start, fixed, len(pieces), nominal)
         self._by_body = {s.body: s for s in self.states.values()}
+
+    def _fed(self, pose: np.ndarray) -> np.ndarray:
+        """A supply pose as the feeder delivers it: moved in the supply plane by up to
+        +-``feeder.position`` (m) along x and y and turned about the vertical through the
+        part's base frame by up to +-``feeder.angle`` (rad), uniform and seeded (a part
+        resting on the flat supply can only be displaced in the plane)."""
+        feeder = self.config.get("feeder") or {}
+        dx = float(feeder.get("position", 0.0))
+        da = float(feeder.get("angle", 0.0))
+        if dx <= 0.0 and da <= 0.0:
+            return pose
+        out = pose.copy()
+        out[:2, 3] += self.rng.uniform(-dx, dx, 2)
+        out[:3, :3] = _axis_angle(np.array([0.0, 0.0, 1.0]), float(self.rng.uniform(-da, da))) @ out[:3, :3]
+        return out
 
     def _tool_model(self) -> Any:
         names = {t.tool for t in self.tasks if t.tool}
@@ -524,7 +544,7 @@ class Workcell:
         """The TCP pose that holds part ``name`` at ``pose`` with the current task's grasp."""
         if self.task is None or "grasp" not in self.task.frames or name not in self.task.active:
             return matrix_frame(pose)
-        rel = np.linalg.inv(self.states[name].start) @ frame_matrix(self.task.frames["grasp"])
+        rel = np.linalg.inv(self.states[name].nominal) @ frame_matrix(self.task.frames["grasp"])
         return matrix_frame(pose @ rel)
 
     def _in_view(self, point: np.ndarray) -> bool:
