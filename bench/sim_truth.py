@@ -66,12 +66,13 @@ def measure(log: Any) -> dict[str, Any]:
     out["clearance_threshold_mm"] = first_out
     out["clearance_last_in_mm"] = last_in
 
-    log("sensor truth and hybrid force (Spacer1 pressed on the table at 10 N, then sliding at 1 cm/s)")
+    log("sensor truth and hybrid force (Pendulum pressed on the table at 10 N, then sliding at 1 cm/s)")
     cell = Workcell(assembly, tasks)
-    press = truth.press_and_slide(cell, by_part["Spacer1"])
+    press = truth.press_and_slide(cell, by_part["Pendulum"])
     done(cell)
     out.update({k: press[k] for k in ("ft_error_n", "contact_force_n", "hybrid_force_error_pct",
-                                      "hybrid_force_min_n", "hybrid_force_max_n", "slide_speed_mm_s")})
+                                      "hybrid_force_min_n", "hybrid_force_max_n", "hybrid_within_1n_pct",
+                                      "slide_speed_mm_s")})
 
     log("free motion of the held Sideplate1 (0.8 kg)")
     cell = Workcell(assembly, tasks)

@@ -187,3 +187,19 @@ def test_the_assembled_product_settles_and_stays() -> None:
         assert r["rest_drift_mm"] < 0.1
         assert r["assembled_error_mm"] < 0.1
         _checked(c)
+
+
+def test_parts_that_are_not_primitive_csg_load_as_convex_hulls() -> None:
+    """The motor example's parts fall back to the exact convex decomposition: every hull loads."""
+    from pathlib import Path
+
+    generated = Path(__file__).resolve().parents[1] / "generated"
+    sys.path.insert(0, str(generated))
+    try:
+        tasks = tuple(importlib.import_module("motor.controller").TASKS)
+    finally:
+        sys.path.remove(str(generated))
+    motor = load(data_dir("examples") / "motor" / "motor.assembly.xmi")
+    with Workcell(motor, tasks) as c:
+        for s in c.states.values():
+            assert len(c.p.getCollisionShapeData(s.body, -1)) == s.pieces, s.name

@@ -44,14 +44,16 @@ class Piece:
     """One convex collision piece in the component's base frame.
 
     ``kind`` is ``box`` (``size`` = half extents), ``cylinder`` (``size`` =
-    (radius, length), axis along the piece's z) or ``mesh`` (``vertices`` of a convex
-    hull); ``pose`` is the 4x4 placement of the piece in the base frame (m).
+    (radius, length), axis along the piece's z) or ``mesh`` (``vertices`` and
+    ``faces`` of a convex hull); ``pose`` is the 4x4 placement of the piece in the
+    base frame (m).
     """
 
     kind: str
     size: tuple[float, ...]
     pose: np.ndarray
     vertices: np.ndarray | None = None
+    faces: np.ndarray | None = None
 
     @property
     def position(self) -> tuple[float, float, float]:
@@ -96,7 +98,8 @@ def sim_pieces(component: Any, tiles: int = 16) -> list[Piece]:
         raise ValueError(f"hole rings need a multiple of 4 tiles, at least 8 (got {tiles})")
     pieces = _pieces(component.solid, np.eye(4), tiles)
     if pieces is None:
-        return [Piece("mesh", (), np.eye(4), np.asarray(m.vertices, float)) for m in convex_pieces(component, world=False)]
+        return [Piece("mesh", (), np.eye(4), np.asarray(m.vertices, float), np.asarray(m.faces, int))
+                for m in convex_pieces(component, world=False)]
     return pieces
 
 

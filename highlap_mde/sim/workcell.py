@@ -14,11 +14,14 @@ has begun nothing but contact forces moves a part.
 
 from __future__ import annotations
 
+import contextlib
 import math
+import os
 import shutil
+import sys
 import tempfile
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -49,6 +52,26 @@ from highlap_mde.sim.urdf import (
 __all__ = ["Workcell", "PartState", "PartPose", "supply_poses", "frame_matrix", "matrix_frame"]
 
 GRAVITY = 9.81
+
+
+@contextlib.contextmanager
+def _stdout_to_stderr() -> Iterator[None]:
+    """pybullet's C code prints to the process's stdout when it connects; send that to
+    stderr so that a ``--json`` document on stdout stays the only thing there."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        os.dup2(2, 1)
+        yield
+    finally:
+        sys.stdout.flush()
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
+def _connect(mode: int) -> BulletClient:
+    with _stdout_to_stderr():
+        return BulletClient(mode)
 
 
 def frame_matrix(f: Frame) -> np.ndarray:
@@ -183,7 +206,7 @@ class Workcell:
         self.time_step = float(phys["time_step"])
         self.substeps = int(phys["control_substeps"])
         self.margin = float(phys["collision_margin"])
-        self.p = client if client is not None else BulletClient(pybullet.GUI if gui else pybullet.DIRECT)
+        self.p = client if client is not None else _connect(pybullet.GUI if gui else pybullet.DIRECT)
         self._dir = Path(tempfile.mkdtemp(prefix="highlap-sim-"))
         self.time = 0.0
         self.steps = 0
@@ -243,9 +266,11 @@ class Workcell:
             mp = mass_properties(comp)
             meshes = []
             for k, piece in enumerate(pieces):
-                if piece.kind == "mesh" and piece.vertices is not None:
+                if piece.kind == "mesh" and piece.vertices is not None and piece.faces is not None:
                     fn = self._dir / f"{comp.name}_{k}.obj"
-                    fn.write_text("".join(f"v {x:.9g} {y:.9g} {z:.9g}\n" for x, y, z in piece.vertices), encoding="utf-8")
+                    lines = [f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in piece.vertices]
+                    lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in piece.faces]
+                    fn.write_text("\n".join(lines) + "\n", encoding="utf-8")
                     meshes.append(str(fn))
             urdf = self._dir / f"{comp.name}.urdf"
             fixed = bool(comp.fixed) or comp.name in self.clamped
@@ -834,7 +859,7 @@ class _Kinematics:
     simulation."""
 
     def __init__(self, urdf: Path, base: Sequence[float], tcp_link: int, joints: list[int]) -> None:
-        self.p = BulletClient(pybullet.DIRECT)
+        self.p = _connect(pybullet.DIRECT)
         self.arm = self.p.loadURDF(str(urdf), list(base), [0, 0, 0, 1], useFixedBase=True)
         self.tcp_link = tcp_link
         self.joints = joints
