@@ -375,6 +375,8 @@ class Workcell:
         self.gripper_closed = False
         self.grasp_constraint: int | None = None
         self.held: PartState | None = None
+        #: height (m) of the task's part's top above the TCP at its planned grasp (None before a task)
+        self.barrier_depth: float | None = None
         self.held_local: np.ndarray | None = None
         self.setpoint = self.tcp_frame()
         self.motion = _Motion("hold", self.setpoint)
@@ -494,6 +496,10 @@ class Workcell:
         G = frame_matrix(grasp)
         pts = (np.linalg.inv(G) @ self.states[name].start @ np.c_[mesh.vertices, np.ones(len(mesh.vertices))].T)[:3]
         width = 2.0 * float(np.max(np.abs(pts[1])))
+        # the light barrier lies where the part's top is at the planned grasp (TCP z points into
+        # the part), so that Table II's 'interrupt' ends the move to the grasp there, not when
+        # the part first passes the finger tips
+        self.barrier_depth = max(0.0, -float(np.min(pts[2])))
         return min(self.tool_spec.opening, width + 2.0 * float(self.config["gripper"]["open_margin"]))
 
     def read(self) -> Readings:
@@ -654,16 +660,23 @@ class Workcell:
         return f, m_tcp
 
     def part_between_jaws(self) -> bool:
-        """The light barrier: a ray between the finger tips, just above them, is interrupted by a part."""
+        """The light barrier: a ray between the pads, ``light_barrier_height`` below the top of
+        the task's part at its planned grasp (just above the finger tips before a task names
+        a part), is interrupted by a part."""
         ls = self.p.getLinkStates(self.arm, self.finger)
         up = float(self.config["gripper"]["light_barrier_height"])
         tcp = frame_matrix(self.tcp_frame())
-        back = -tcp[:3, 2] * up
+        z = tcp[:3, 2]
         a = np.asarray(ls[0][4], float)
         b = np.asarray(ls[1][4], float)
         # finger link frames sit on the pads' inner faces at the palm; tips are jaw_length along z
-        tip = tcp[:3, 2] * self.tool_spec.jaw_length
-        hit = self.p.rayTest((a + tip + back).tolist(), (b + tip + back).tolist())[0]
+        if self.barrier_depth is None:
+            level = a + z * (self.tool_spec.jaw_length - up)
+        else:
+            level = tcp[:3, 3] - z * max(0.0, self.barrier_depth - up)
+        a = a + z * float((level - a) @ z)
+        b = b + z * float((level - b) @ z)
+        hit = self.p.rayTest(a.tolist(), b.tolist())[0]
         return hit[0] not in (-1, self.arm)
 
     # ------------------------------------------------------------------ gripper
