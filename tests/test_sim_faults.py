@@ -6,8 +6,6 @@ the primitive that stopped (issue: simulation, point 8). Each runs Cranfield's R
 from __future__ import annotations
 
 import dataclasses
-import importlib
-import importlib.util
 from pathlib import Path
 from typing import Any
 
@@ -18,10 +16,6 @@ from highlap_mde.simreport import Program, SimulationSettings, load_program, sim
 
 pytestmark = [
     pytest.mark.slow,
-    pytest.mark.skipif(importlib.util.find_spec("highlap_mde.sim") is None
-                       or not getattr(importlib.import_module("highlap_mde.sim"), "ASSEMBLES_PROGRAMS", True),
-                       reason="the pybullet workcell (highlap_mde.sim) is not built or does not yet assemble "
-                              "whole programs (highlap_mde.sim.ASSEMBLES_PROGRAMS)"),
 ]
 
 ROOT = Path(__file__).resolve().parents[1]
