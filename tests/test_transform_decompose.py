@@ -175,15 +175,25 @@ def test_screwing_without_screw_driver_is_a_located_error(tmp_path):
     assert info.value.line > 1
 
 
-def test_alignment_one_guarded_move_per_face_support_first(tmp_path):
+def test_alignment_one_force_controlled_slide_per_face_support_first(tmp_path):
     _, _, program, _ = decomposed("corner", tmp_path)
     task = program.tasks[0]
     labels = [sp.label for sp in task.primitives]
-    assert labels[6:8] == ["Move against face 1 (guarded)", "Move against face 2 (guarded)"]
+    assert labels[6:8] == ["Slide against face 1", "Slide against face 2"]
     m1, m2 = task.primitives[6], task.primitives[7]
     assert m1.template is m2.template
-    assert m1.complianceFrame.frameName == "face_1" and m2.complianceFrame.frameName == "face_2"
-    assert "S_Ef(face_2) ≥ epsilon" in render(m2.goal)
+    assert m1.action.eClass.name == m2.action.eClass.name == "HybridMove"
+    assert m1.complianceFrame.frameName == "slide_1" and m2.complianceFrame.frameName == "slide_2"
+    assert "S_Ef(face_1) ≥ align_contact ∧ S_Ef(face_2) ≥ align_contact" in render(m2.goal)
+    # the slides press with align_force on every face closed so far: in world axes, down
+    # for the support, then down and toward the wall (-x)
+    for sp, world in ((m1, [0, 0, -10]), (m2, [-10, 0, -10])):
+        R = frame_of(task, sp.complianceFrame.frameName)[:3, :3]
+        assert R @ np.array(list(sp.action.wrench)[:3]) == pytest.approx(world)
+    # the free rotations: the support's two tilts, then about the floor's and the wall's normals
+    assert frame_of(task, "slide_1")[:3, 2] == pytest.approx([0, 0, 1])
+    assert frame_of(task, "slide_2")[:3, 0] == pytest.approx([0, 0, 1])
+    assert frame_of(task, "slide_2")[:3, 1] == pytest.approx([1, 0, 0])
     # face 1 is the floor (normal up), face 2 the wall (normal +x)
     assert frame_of(task, "face_1")[:3, 2] == pytest.approx([0, 0, 1])
     assert frame_of(task, "face_2")[:3, 2] == pytest.approx([1, 0, 0])

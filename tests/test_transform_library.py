@@ -121,7 +121,8 @@ def test_other_templates_have_their_designed_steps(library):
     assert render(screwing.goal).startswith("S_Ef(torque) ≥ screw_torque")
     assert {a.name for a in screwing.complianceFrame.freeAxes} == {"tx", "ty", "tz", "rz"}
     alignment = {p.label: p for p in template_for(library, "Alignment").primitives}
-    assert alignment["Move against face {k} (guarded)"].forEach == "against"
+    assert alignment["Slide against face {k}"].forEach == "against"
+    assert alignment["Slide against face {k}"].action.eClass.name == "HybridMove"
     assert alignment["Check coplanar"].action.eClass.name == "LocateObject"
 
 

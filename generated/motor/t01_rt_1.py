@@ -75,6 +75,12 @@ PARAMETERS = {
     "hole_topz": 0.0,  # m: height of the hole entry in the hole frame (0 by definition; Table II names it)
     "speed": 0.1,  # m/s: Cartesian speed of the TCP
     "insertion_force": 10.0,  # N: pushing force of a HybridMove that frees tz (against the depart direction)
+    # N: force with which an Alignment presses the part on each face it has closed and toward the face it
+    # closes
+    "align_force": 10.0,
+    # N: force along a face's normal that counts as contact while the part slides under align_force (above the
+    # sliding friction, below align_force)
+    "align_contact": 6.0,
     "screw_torque": 0.5,  # N m: tightening torque: the screwing goal
     "grasp_depth": 0.01,  # m: how far the jaws reach below the top of the part (at most half its height)
     "guard_overtravel": 0.005,  # m: guarded moves target a frame this far beyond the expected contact

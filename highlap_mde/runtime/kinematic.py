@@ -25,7 +25,7 @@ the depart direction):
 * a task without a ``hole`` frame has a planar surface per guarded target: for a
   frame ``<name>_guard`` beside ``<name>`` (``place_guard``, ``against_1_guard``) a
   plane through the tip point of ``<name>`` that faces away from the guard and
-  blocks the tip coming from that side (within ``plane_radius``);
+  blocks the tip coming from that side (within twice ``plane_radius``);
 * a screw driver holds the screw while it sits on the bit, and its spindle, when
   running with the screw in the hole, raises the torque by ``screw_rate``;
 * a blocked set-point presses with ``stiffness`` times its depth behind the
@@ -226,8 +226,9 @@ class KinematicRobot:
     def _advance(self, compliant: bool) -> None:
         step = max(self._speed, 1e-9) * self._dt
         push = self._push
-        if norm(push) > 0.0 and norm(self.force) < norm(push) - 1e-9:
-            # force control along a free axis: push on until the contact force is reached
+        if norm(push) > 0.0 and -dot(self.force, push) / norm(push) < norm(push) - 1e-9:
+            # force control along the free axes: push on until the contact force along the
+            # push reaches it (a surface met along one axis leaves the others pushing on)
             self._target = self._target.translated(scale(push, step / norm(push)))
         target = self._target
         sp = self.setpoint
@@ -287,7 +288,8 @@ class KinematicRobot:
             before = dot(sub(tip_now, point), normal)
             after = dot(sub(tip_cmd, point), normal)
             lateral = norm(sub(sub(tip_cmd, point), scale(normal, after)))
-            if before >= -1e-9 and after < 0.0 and lateral <= self.plane_radius:
+            # twice plane_radius: an Alignment slides the part on its support by approach_offset
+            if before >= -1e-9 and after < 0.0 and lateral <= 2.0 * self.plane_radius:
                 depth = -after
                 actual = actual.translated(scale(normal, depth))
                 tip_cmd = add(tip_cmd, scale(normal, depth))

@@ -558,8 +558,7 @@ class Workcell:
         centre = M @ np.r_[s.com_local, 1.0]
         if not self._in_view(centre[:3]):
             return None
-        hit = self.p.rayTest(cam["eye"], centre[:3].tolist())[0]
-        if hit[0] not in (-1, s.body):
+        if not self._visible(s, centre[:3]):
             return None
         noisy = M.copy()
         noisy[:3, 3] += self.rng.normal(0.0, float(cam["noise_position"]), 3)
@@ -570,6 +569,20 @@ class Workcell:
         measured = matrix_frame(noisy)
         self.located = self._holding_tcp(name, noisy)
         return measured
+
+    def _visible(self, s: PartState, centre: np.ndarray) -> bool:
+        """Whether the camera sees part ``s``: the ray from the
+        camera to its centre of mass, or to one of the corners of its bounding box pulled
+        a quarter of the way toward that centre, first hits the part (a held part is seen
+        past the jaws that hide its centre)."""
+        eye = list(self.config["camera"]["eye"])
+        hit = self.p.rayTest(eye, centre.tolist())[0]
+        if hit[0] in (-1, s.body):
+            return True
+        lo, hi = self.p.getAABB(s.body)
+        corners = [np.array([x, y, z]) for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
+        targets = [(0.75 * c + 0.25 * centre).tolist() for c in corners]
+        return any(h[0] == s.body for h in self.p.rayTestBatch([eye] * len(targets), targets))
 
     def _holding_tcp(self, name: str, pose: np.ndarray) -> Frame | None:
         """The TCP pose that holds part ``name`` at ``pose`` with the current task's grasp."""

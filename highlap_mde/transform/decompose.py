@@ -64,12 +64,15 @@ _NUMBER = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
 @dataclass
 class Binding:
     """What a binder computes for one task: frames (4x4, world), derived parameters,
-    the tip relative to the TCP, and the ordered AGAINST relations (for ``forEach``)."""
+    the tip relative to the TCP, the ordered AGAINST relations (for ``forEach``) and
+    the force (N, in that frame's axes) that a HybridMove without a wrench of its own
+    applies when its compliance frame is one of ``wrenches``."""
 
     frames: dict[str, np.ndarray] = field(default_factory=dict)
     derived: dict[str, tuple[float, str, str]] = field(default_factory=dict)
     tip: np.ndarray | None = None
     against: list[Any] = field(default_factory=list)
+    wrenches: dict[str, np.ndarray] = field(default_factory=dict)
 
 
 def _translate(M: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -268,6 +271,27 @@ def _bind_alignment(task: Any, params: dict[str, float], diagnostics: list[Diagn
         binding.frames[f"against_{k}"] = against
         binding.frames[f"against_{k}_guard"] = _translate(against, -guard * units[k - 1])
         binding.frames[f"face_{k}"] = feature_matrix(fp)
+        # the compliance frame of the slide against face k; the part presses on every face
+        # j <= k with align_force along -u_j, so the faces closed before stay closed while it
+        # slides. Its x and y are the axes the template leaves free in rotation: for the
+        # support (z = u_1) the two tilts, so that the part settles flat; then x = u_1 and
+        # y = u_2 (z their cross product, u_3 for a third face): the part turns about the
+        # support's normal and about face 2's normal, which keeps it flat on the support and
+        # lets it settle flat on face 2, never about the edge where the two faces meet
+        if k == 1:
+            z = units[0]
+            x = np.cross(z, [1.0, 0.0, 0.0] if abs(z[0]) < 0.9 else [0.0, 1.0, 0.0])
+            x = x / np.linalg.norm(x)
+            y = np.cross(z, x)
+        else:
+            x, y = units[0], units[1]
+            z = np.cross(x, y)
+        slide = np.eye(4)
+        slide[:3, :3] = np.column_stack([x, y, z])
+        slide[:3, 3] = G[:3, 3]
+        binding.frames[f"slide_{k}"] = slide
+        push = params.get("align_force", params.get("insertion_force", 10.0))
+        binding.wrenches[f"slide_{k}"] = slide[:3, :3].T @ (-push * sum(units[:k], np.zeros(3)))
     binding.frames["depart_assembly"] = _translate(G, params["depart_offset"] * d)
     return binding
 
@@ -493,6 +517,10 @@ class _Binder:
                 cf.frame = _frame(frames.to_matrix(pt.complianceFrame.frame))
             sp.complianceFrame = cf
             if sp.action.eClass.name == "HybridMove" and not len(sp.action.wrench) \
+                    and cf.frameName in self.binding.wrenches:
+                sp.action.wrench.extend([float(v) + 0.0 for v in self.binding.wrenches[cf.frameName]]
+                                        + [0.0, 0.0, 0.0])
+            elif sp.action.eClass.name == "HybridMove" and not len(sp.action.wrench) \
                     and any(a.name == "tz" for a in cf.freeAxes):
                 R = frames.to_matrix(cf.frame)[:3, :3] if cf.frame is not None else \
                     self.tcp_rotation(sp.action.target)
