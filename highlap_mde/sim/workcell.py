@@ -21,6 +21,7 @@ import shutil
 import sys
 import tempfile
 import time
+import weakref
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -52,6 +53,7 @@ from highlap_mde.sim.urdf import (
 __all__ = ["Workcell", "PartState", "PartPose", "supply_poses", "frame_matrix", "matrix_frame"]
 
 GRAVITY = 9.81
+_RAY_PIECE = 0.004  # m: the light barrier is tested as rays of at most this length
 
 
 @contextlib.contextmanager
@@ -208,8 +210,15 @@ class Workcell:
         self.margin = float(phys["collision_margin"])
         self.p = client if client is not None else _connect(pybullet.GUI if gui else pybullet.DIRECT)
         self._dir = Path(tempfile.mkdtemp(prefix="highlap-sim-"))
+        # the generated URDFs go when the workcell is closed, collected or the interpreter exits
+        self._remove_dir = weakref.finalize(self, shutil.rmtree, str(self._dir), True)
         self.time = 0.0
         self.steps = 0
+        #: physics steps taken (set-up included); the per-step caches below are keyed by it
+        self._tick = 0
+        self._tcp_cache: tuple[int, Frame] | None = None
+        self._wrench_cache: tuple[int, np.ndarray, np.ndarray] | None = None
+        self._readings: Readings | None = None
         self.wall = 0.0
         self.running = False
         self.fault = ""
@@ -377,12 +386,17 @@ class Workcell:
         self.held: PartState | None = None
         #: height (m) of the task's part's top above the TCP at its planned grasp (None before a task)
         self.barrier_depth: float | None = None
+        self._beam = False  # the light barrier's state (it switches with a hysteresis)
         self.held_local: np.ndarray | None = None
+        #: the held (or just released) part's tip in the TCP frame, from where the jaws closed (None before a grasp)
+        self.tip_local: np.ndarray | None = None
         self.setpoint = self.tcp_frame()
         self.motion = _Motion("hold", self.setpoint)
         # the outboard load of the sensor: gripper links (mass, COM in the palm frame)
         self._outboard = [j for j in range(p.getNumJoints(self.arm)) if j >= self.sensor]
         self._outboard_mass = [float(p.getDynamicsInfo(self.arm, j)[0]) for j in self._outboard]
+        self._outboard_mass_array = np.asarray(self._outboard_mass)
+        self._outboard_total = float(self._outboard_mass_array.sum())
         self._velocity: np.ndarray | None = None
         self._accel = np.zeros(3)
         self.located: Frame | None = None
@@ -390,6 +404,7 @@ class Workcell:
     def _settle(self, seconds: float, sleeping: bool) -> None:
         for _ in range(int(round(seconds / self.time_step))):
             self.p.stepSimulation()
+        self._tick += 1
         self._filter = self._raw_wrench()
         if sleeping:
             for s in self.states.values():
@@ -404,7 +419,7 @@ class Workcell:
             self.p.disconnect()
         except pybullet.error:
             pass
-        shutil.rmtree(self._dir, ignore_errors=True)
+        self._remove_dir()
 
     def __enter__(self) -> Workcell:
         return self
@@ -443,8 +458,14 @@ class Workcell:
                 for n, s in self.states.items()]
 
     def tcp_frame(self) -> Frame:
+        """The TCP pose now (world; computed once per control step)."""
+        cached = self._tcp_cache
+        if cached is not None and cached[0] == self._tick:
+            return cached[1]
         st = self.p.getLinkState(self.arm, self.tcp_link, computeForwardKinematics=True)
-        return matrix_frame(_matrix(st[4], st[5]))
+        tcp = matrix_frame(_matrix(st[4], st[5]))
+        self._tcp_cache = (self._tick, tcp)
+        return tcp
 
     def contact_count(self) -> int:
         return len(self.p.getContactPoints())
@@ -473,11 +494,15 @@ class Workcell:
         return self.time_step * self.substeps
 
     def begin_task(self, task: TaskSpec) -> None:
+        self._readings = None
         self.running = True
         self.task = task
         self.geometry = TaskGeometry(task)
         self.force_limit = self.geometry.param("force_limit")
         self.located = None
+        self.tip_local = None
+        if self.held is None:
+            self._beam = False
         if task.tool:
             self.tool = task.tool
         if self.held is None and task.active:
@@ -503,19 +528,33 @@ class Workcell:
         return min(self.tool_spec.opening, width + 2.0 * float(self.config["gripper"]["open_margin"]))
 
     def read(self) -> Readings:
+        """The readings of this control step (computed once; a command that changes what they
+        report, such as a refusal, computes them anew)."""
+        if self._readings is None:
+            self._readings = self._read()
+        return self._readings
+
+    def _read(self) -> Readings:
         force, torque = self.contact_wrench()
         destroy = bool(np.linalg.norm(force) > self.force_limit)
-        return Readings(time=round(self.time, 9), tcp=self.tcp_frame(), gripper_closed=self.gripper_closed,
+        tcp = self.tcp_frame()
+        tip = None
+        if self.tip_local is not None:
+            t = frame_matrix(tcp) @ self.tip_local
+            tip = (float(t[0, 3]), float(t[1, 3]), float(t[2, 3]))
+        return Readings(time=round(self.time, 9), tcp=tcp, gripper_closed=self.gripper_closed,
                         force=(float(force[0]), float(force[1]), float(force[2])),
                         torque=(float(torque[0]), float(torque[1]), float(torque[2])),
-                        part_between_jaws=self.part_between_jaws(), part_tip=None, part_pose=self.located,
+                        part_between_jaws=self.part_between_jaws(), part_tip=tip, part_pose=self.located,
                         emergency=False, destroy=destroy, tool=self.tool, fault=self.fault)
 
     def move(self, target: Frame, speed: float) -> None:
+        self._readings = None
         self._start_motion(_Motion("move", target, speed))
 
     def hybrid_move(self, target: Frame, speed: float, centre_of_compliance: Frame,
                     compliance_frame: Frame, free_axes: tuple[str, ...], wrench: tuple[float, ...]) -> None:
+        self._readings = None
         self._start_motion(_Motion("hybrid", target, speed, centre_of_compliance, compliance_frame,
                                    tuple(free_axes), tuple(wrench)))
 
@@ -526,10 +565,28 @@ class Workcell:
             self.fault = reached
             self.motion = _Motion("hold", self.setpoint)
             return
-        self.setpoint = self.tcp_frame() if self.motion.kind == "idle" else self.setpoint
+        self.setpoint = self._start_setpoint()
         self.motion = motion
 
+    def _start_setpoint(self) -> Frame:
+        """Where a new motion (or a hold) starts: bumpless transfer. In free space from the
+        last set-point (the servo's small tracking error is kept, nothing jumps); in contact
+        (|F| above ``control.contact_threshold``) from the measured TCP, so that the preload the
+        last motion pressed into the contact (its set-point ran on past the contact while the
+        stop condition was detected) is released instead of being pushed on by the next one."""
+        if self.motion.kind == "idle":
+            return self.tcp_frame()
+        force, _ = self.contact_wrench()
+        if float(np.linalg.norm(force)) > float(self.config["control"].get("contact_threshold", math.inf)):
+            here = self.tcp_frame()
+            self.q_target = self._q()
+            self._command_joints()
+            return here
+        return self.setpoint
+
     def operate_tool(self, on: bool) -> None:
+        self._readings = None
+        self.setpoint = self._start_setpoint()
         self.motion = _Motion("hold", self.setpoint)
         if on:
             self.closing = True
@@ -540,6 +597,7 @@ class Workcell:
             self._fingers(self.opening / 2)
 
     def change_tool(self, tool: str) -> None:
+        self._readings = None
         known = {t.name for t in self.assembly.tools}
         if tool not in known:
             self.fault = f"no tool {tool!r} in the workcell"
@@ -549,6 +607,7 @@ class Workcell:
     def locate_object(self, name: str) -> Frame | None:
         """The camera's measurement of part ``name``'s base frame (world), with the
         configured Gaussian noise; None when it is outside the image or occluded."""
+        self._readings = None
         self.motion = _Motion("hold", self.setpoint)
         if name not in self.states:
             return None
@@ -613,6 +672,8 @@ class Workcell:
         for _ in range(self.substeps):
             self.p.stepSimulation()
             self._sense()
+        self._tick += 1
+        self._readings = None
         self.time += self.dt
         self.steps += 1
         self._grasp_check()
@@ -637,47 +698,50 @@ class Workcell:
             self._accel = self._accel + self._alpha * (a - self._accel)
         self._velocity = v
 
-    def _load(self) -> tuple[np.ndarray, np.ndarray]:
+    def _load(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The gravity and inertial load (force, moment about the sensor joint) that the
         gripper links and the held part put on the sensor, from their masses, centres of
-        mass and the measured acceleration (world)."""
-        p = self.p
-        sensor_pos = np.asarray(p.getLinkState(self.arm, self.sensor)[4], float)
+        mass and the measured acceleration (world), and where the sensor joint is."""
+        states = self.p.getLinkStates(self.arm, self._outboard)
+        sensor_pos = np.asarray(states[0][4], float)  # the palm's link frame is the sensor joint's frame
         g = np.array([0.0, 0.0, -GRAVITY]) - self._accel
-        force = np.zeros(3)
-        moment = np.zeros(3)
-        states = p.getLinkStates(self.arm, self._outboard)
-        for m, st in zip(self._outboard_mass, states, strict=True):
-            com = np.asarray(st[0], float)
-            f = m * g
-            force += f
-            moment += np.cross(com - sensor_pos, f)
+        # every load is its mass times g at its centre of mass: one resultant at their common centre
+        mass = self._outboard_total
+        first = np.asarray([st[0] for st in states], float).T @ self._outboard_mass_array
         if self.held is not None and self.held_local is not None:
             tcp = frame_matrix(self.tcp_frame())
             com = (tcp @ self.held_local @ np.r_[self.held.com_local, 1.0])[:3]
-            f = self.held.mass * g
-            force += f
-            moment += np.cross(com - sensor_pos, f)
-        return force, moment
+            first = first + self.held.mass * com
+            mass += self.held.mass
+        force = mass * g
+        return force, _cross(first - mass * sensor_pos, g), sensor_pos
 
     def contact_wrench(self) -> tuple[np.ndarray, np.ndarray]:
         """The filtered contact wrench on the gripper and the held part (world, N and
-        N m about the TCP): the sensor reading less the modelled load."""
-        load_f, load_m = self._load()
+        N m about the TCP): the sensor reading less the modelled load (once per control step)."""
+        cached = self._wrench_cache
+        if cached is not None and cached[0] == self._tick:
+            return cached[1], cached[2]
+        load_f, load_m, sensor_pos = self._load()
         # the joint reports what the flange exerts on the gripper: contact + load + that = 0 at rest
         f = -self._filter[:3] - load_f
         m_sensor = -self._filter[3:] - load_m
-        sensor_pos = np.asarray(self.p.getLinkState(self.arm, self.sensor)[4], float)
         tcp = np.asarray(self.tcp_frame().position)
-        m_tcp = m_sensor + np.cross(sensor_pos - tcp, f)
+        m_tcp = m_sensor + _cross(sensor_pos - tcp, f)
+        self._wrench_cache = (self._tick, f, m_tcp)
         return f, m_tcp
 
     def part_between_jaws(self) -> bool:
         """The light barrier: a ray between the pads, ``light_barrier_height`` below the top of
         the task's part at its planned grasp (just above the finger tips before a task names
-        a part), is interrupted by a part."""
+        a part), is interrupted by a part. Like a real through-beam sensor it switches with a
+        hysteresis: once interrupted it reads clear only when the ray
+        ``light_barrier_hysteresis`` nearer the finger tips is clear as well (a part resting
+        with its top right at the beam, where the move to the grasp stopped it, does not
+        flicker)."""
         ls = self.p.getLinkStates(self.arm, self.finger)
-        up = float(self.config["gripper"]["light_barrier_height"])
+        grip = self.config["gripper"]
+        up = float(grip["light_barrier_height"])
         tcp = frame_matrix(self.tcp_frame())
         z = tcp[:3, 2]
         a = np.asarray(ls[0][4], float)
@@ -689,8 +753,18 @@ class Workcell:
             level = tcp[:3, 3] - z * max(0.0, self.barrier_depth - up)
         a = a + z * float((level - a) @ z)
         b = b + z * float((level - b) @ z)
-        hit = self.p.rayTest(a.tolist(), b.tolist())[0]
-        return hit[0] not in (-1, self.arm)
+        levels = [np.zeros(3)]
+        if self._beam:
+            levels.append(z * float(grip.get("light_barrier_hysteresis", 0.0)))
+        # each beam as a chain of short rays: Bullet's ray test misses a convex hull now and then
+        # when a ray of a few centimetres crosses it (measured with the jaws open)
+        n = max(1, int(math.ceil(float(np.linalg.norm(b - a)) / _RAY_PIECE)))
+        cuts = [a + (b - a) * (k / n) for k in range(n + 1)]
+        starts = [(cuts[k] + h).tolist() for h in levels for k in range(n)]
+        ends = [(cuts[k + 1] + h).tolist() for h in levels for k in range(n)]
+        hits = self.p.rayTestBatch(starts, ends)
+        self._beam = any(hit[0] not in (-1, self.arm) for hit in hits)
+        return self._beam
 
     # ------------------------------------------------------------------ gripper
     def _fingers(self, position: float) -> None:
@@ -731,6 +805,7 @@ class Workcell:
         self.held = part
         tcp = frame_matrix(self.tcp_frame())
         self.held_local = np.linalg.inv(tcp) @ self.part_pose(part.name)
+        self.tip_local = self._measured_tip(tcp)
         if self.config["gripper"]["grasp"] != "constraint":
             return
         # constraint frames are relative to the centres of mass of the palm and of the part
@@ -742,6 +817,21 @@ class Workcell:
         friction = math.sqrt(self.tool_spec.pad_friction) * math.sqrt(self._friction(part))
         self.p.changeConstraint(cid, maxForce=2.0 * friction * self.tool_spec.grip_force)
         self.grasp_constraint = cid
+
+    def _measured_tip(self, tcp: np.ndarray) -> np.ndarray | None:
+        """The tip of the part just grasped in the TCP frame, as the controller knows it: the
+        part lies where the task (or LocateObject) expects it, so its tip is at
+        ``G · tip`` with G the TCP pose planned to hold it; the jaws closed at ``tcp``
+        (joint encoders), which may differ from G along the approach (the light barrier
+        ends the move to the grasp early or late). Without it the executor would take the
+        tip at its planned offset from the TCP and push a part that is already seated."""
+        task = self.task
+        if task is None:
+            return None
+        expected = self.located if self.located is not None else task.frames.get("grasp")
+        if expected is None:
+            return None
+        return np.linalg.inv(tcp) @ frame_matrix(expected) @ frame_matrix(task.tip)
 
     def _friction(self, part: PartState) -> float:
         comp = next(c for c in self.assembly.components if c.name == part.name)
@@ -825,7 +915,7 @@ class Workcell:
         R = frame_matrix(m.cf)[:3, :3]
         force, torque = self.contact_wrench()
         coc_world = (frame_matrix(sp) @ frame_matrix(m.coc))[:3, 3]
-        torque = torque + np.cross(np.asarray(sp.position) - coc_world, force)  # about the CoC
+        torque = torque + _cross(np.asarray(sp.position) - coc_world, force)  # about the CoC
         applied_f = R.T @ -force
         applied_t = R.T @ -torque
         wrench = list(m.wrench) + [0.0] * (6 - len(m.wrench))
@@ -847,6 +937,9 @@ class Workcell:
             e = np.zeros(3)
             e[pos_axes] = err[pos_axes]
             n = float(np.linalg.norm(e))
+            if float(np.linalg.norm(force)) > float(ctl.get("contact_threshold", math.inf)):
+                # in contact the position-controlled axes advance no faster than a guarded approach
+                step = min(step, float(ctl["max_force_speed"]) * self.dt)
             v += e if n <= step else e * (step / n)
         new = sp.translated(tuple(R @ v))
         rot_free = [i for i, a in enumerate(("rx", "ry", "rz")) if a in m.free]
@@ -870,6 +963,11 @@ class Workcell:
         return new
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a × b of two 3-vectors (numpy's cross costs ten times as much for one pair)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
 def _axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
     x, y, z = axis
     c, s = math.cos(angle), math.sin(angle)
@@ -891,8 +989,7 @@ class _Kinematics:
         self.joints = joints
 
     def set(self, q: Sequence[float]) -> None:
-        for j, v in zip(self.joints, q, strict=True):
-            self.p.resetJointState(self.arm, j, v)
+        self.p.resetJointStatesMultiDof(self.arm, self.joints, [[float(v)] for v in q])
 
     def ik(self, target: Frame, seed: Sequence[float], lower: list[float], upper: list[float], ranges: list[float],
            rest: list[float], fingers: float, rounds: int = 8, nullspace: bool = True,
