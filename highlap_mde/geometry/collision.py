@@ -299,7 +299,17 @@ class SweepChecker:
 
     def sweep_free(self, moving: Sequence[int], other: Sequence[int], direction: Sequence[float]) -> bool:
         """Whether the half ``moving`` leaves ``other`` along ``direction`` without collision."""
-        return all(self.pair_free(a, b, direction) for a in moving for b in other)
+        d = _unit(direction)
+        dkey = _key(d)
+        known = self._pair
+        for a in moving:
+            for b in other:
+                hit = known.get((a, b, dkey))
+                if hit is None:
+                    hit = known[(a, b, dkey)] = self._sweep_hits(a, b, d)
+                if hit:
+                    return False
+        return True
 
 
 def _unit(d: Sequence[float]) -> np.ndarray:

@@ -180,6 +180,8 @@ class _Context:
         self._eq: dict[tuple[int, tuple[float, ...]], bool] = {}
         self._lds: dict[tuple[int, int], DepartSpace] = {}
         self._lds_by_normals: dict[bytes, DepartSpace] = {}
+        self._lds_by_crossing: dict[tuple[tuple[int, int], ...], bytes] = {}
+        self._candidates_of: dict[tuple[int, bool], list[np.ndarray]] = {}
         self._pair_points: dict[tuple[int, int], tuple[np.ndarray, ...]] = {}
         self._bodies: list[Body] | None = None
         self.checker: Any = None
@@ -255,8 +257,15 @@ class _Context:
         ds = self._lds.get(key)
         if ds is None:
             t0 = time.perf_counter()
-            N = self.normals(passive, active)
-            shape_key = np.unique(np.round(N, 9), axis=0).tobytes() if len(N) else b""
+            # the normals are those of the component pairs across the cut, in this order:
+            # the same crossing pairs give the same normals, whatever the rest of the halves
+            adjacency = self.graph.adjacency
+            crossing = tuple((i, adjacency[i] & active) for i in bits(passive) if adjacency[i] & active)
+            shape_key = self._lds_by_crossing.get(crossing)
+            if shape_key is None:
+                N = self.normals(passive, active)
+                shape_key = np.unique(np.round(N, 9), axis=0).tobytes() if len(N) else b""
+                self._lds_by_crossing[crossing] = shape_key
             ds = self._lds_by_normals.get(shape_key)
             if ds is None:
                 ds = self._lds_by_normals[shape_key] = depart_space(N)
@@ -462,7 +471,13 @@ class _Context:
     def _candidates(self, ds: DepartSpace, passive: int) -> list[np.ndarray]:
         """Depart directions to try, in order: the cone's central direction (and its
         opposite when the cone holds a line), then the workcell axes and the contact
-        normals that lie in the cone; with a fixtured passive half, most upward first."""
+        normals that lie in the cone; with a fixtured passive half, most upward first.
+        The list is shared by every cut with the same depart space: not to be changed."""
+        fixtured = bool(self.fixed & passive)
+        key = (id(ds), fixtured)
+        known = self._candidates_of.get(key)
+        if known is not None:
+            return known
         cands = []
         central = ds.central
         if np.linalg.norm(central) > 0:
@@ -481,9 +496,10 @@ class _Context:
             if np.any(dots[i, :i][keep[:i]] > 1 - 1e-9):
                 keep[i] = False
         unique = [v for v in V[keep]]
-        if self.fixed & passive:
+        if fixtured:
             up = -self.down
             unique.sort(key=lambda v: -float(v @ up))  # stable sort: the central one first among equals
+        self._candidates_of[key] = unique
         return unique
 
     def terms(self, parent: int, active: int, passive: int, depart: np.ndarray) -> dict[str, float]:

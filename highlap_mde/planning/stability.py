@@ -160,6 +160,11 @@ def _csc(A: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return start, rows.astype(np.int32), np.ascontiguousarray(A[rows, cols], dtype=float)
 
 
+#: HiGHS instances whose model is no longer used, for the next one (making an instance
+#: costs about as much as a small solve)
+_IDLE: list[highspy.Highs] = []
+
+
 class _DirectLP:
     """A HiGHS model kept across solves: only the equality right-hand sides change.
 
@@ -182,9 +187,19 @@ class _DirectLP:
         lp.a_matrix_.index_ = index
         lp.a_matrix_.value_ = value
         self._rows = np.arange(A.shape[0], dtype=np.int32)
-        self.highs = _quiet_highs()
-        self.highs.setOptionValue("presolve", "off")  # keep the basis between right-hand sides
+        self.highs: Any
+        if _IDLE:
+            self.highs = _IDLE.pop()  # a new model replaces the last one with its basis and solution
+        else:
+            self.highs = _quiet_highs()
+            self.highs.setOptionValue("presolve", "off")  # keep the basis between right-hand sides
         self.highs.passModel(lp)
+
+    def release(self) -> None:
+        """Give the HiGHS instance back for the next model (this one is then unusable)."""
+        if self.highs is not None and len(_IDLE) < 4:
+            _IDLE.append(self.highs)
+        self.highs = None
 
     def solve(self, rows: int, rhs: np.ndarray) -> tuple[bool, np.ndarray, np.ndarray, float]:
         """Set rows 0..rows-1 to equal ``rhs``; (optimal, x, row duals, objective); when
@@ -251,9 +266,12 @@ class _Programme:
                 if not sel.any():
                     continue
                 torque = np.cross(X[sel] - coms[body_idx[sel]], D[sel])
+                # every (row, column) once per pass (a column is one contact point of one
+                # pair of bodies, p != q): plain assignment equals adding to the zeros
+                rows, cs = 6 * r[sel], cols[sel]
                 for j in range(3):
-                    np.add.at(A, (6 * r[sel] + j, cols[sel]), sign * D[sel, j])
-                    np.add.at(A, (6 * r[sel] + 3 + j, cols[sel]), sign * torque[:, j])
+                    A[rows + j, cs] += sign * D[sel, j]
+                    A[rows + 3 + j, cs] += sign * torque[:, j]
         self.A = A
         self.masses = np.array([bodies[b].mass for b in free])
         # per contact point: the sum of its pushing lambdas <= t
@@ -268,6 +286,13 @@ class _Programme:
         self._elastic: _DirectLP | None = None
         #: linear programmes solved on this subassembly so far
         self.solves = 0
+
+    def release(self) -> None:
+        """Give the HiGHS instances back (when no more programmes of this subassembly follow)."""
+        for lp in (self._minmax, self._elastic):
+            if lp is not None:
+                lp.release()
+        self._minmax = self._elastic = None
 
     def rhs(self, g: np.ndarray) -> np.ndarray:
         b = np.zeros(6 * len(self.free))
@@ -417,7 +442,11 @@ def equilibrium(bodies: Sequence[Body], contacts: Sequence[ContactPoint] | Conta
                 held: int | None = None) -> Equilibrium:
     """Whether the bodies are stable under ``gravity`` (m/s^2, world) with ``held`` fixed."""
     held = default_held(bodies) if held is None else held
-    eq, _ = _Programme(bodies, contacts, held).solve(np.asarray(gravity, float))
+    prog = _Programme(bodies, contacts, held)
+    try:
+        eq, _ = prog.solve(np.asarray(gravity, float))
+    finally:
+        prog.release()
     return eq
 
 
@@ -432,20 +461,26 @@ def classify(bodies: Sequence[Body], contacts: Sequence[ContactPoint] | ContactA
                                preferred=_closest(DIRECTIONS, workcell_down), held=0)
     held = default_held(bodies) if held is None else held
     prog = _Programme(bodies, contacts, held)
+    try:
+        return _classify(prog, g, workcell_down, exhaustive)
+    finally:
+        prog.release()
+
+
+def _classify(prog: _Programme, g: float, workcell_down: Sequence[float], exhaustive: bool) -> StabilityResult:
     solved: dict[int, np.ndarray] = {}
     stable: list[tuple[np.ndarray, float]] = []
-    certificates: list[np.ndarray] = []
-    faces = {tuple(int(x) for x in np.round(d)): i for i, d in enumerate(DIRECTIONS[:6])}
+    #: (certificate c, its threshold 1e-7 max(1, |c| g)): c.d g above it proves d unstable
+    certificates: list[tuple[np.ndarray, float]] = []
     # faces first: the combinations need them (the order was measured: this one needs
     # the fewest programmes on the shipped examples)
     for i, d in enumerate(DIRECTIONS):
-        if not exhaustive and any(float(c @ d) * g > 1e-7 * max(1.0, float(np.linalg.norm(c)) * g) for c in certificates):
+        if not exhaustive and any(float(c @ d) * g > bound for c, bound in certificates):
             continue  # proven unstable by an earlier programme's dual
         lam = None
         if i >= 6 and not exhaustive:
             # a non-negative combination of stable face directions is stable (convex cone)
-            parts = [(faces[tuple(int(np.sign(d[k])) * int(e) for e in np.eye(3, dtype=int)[k])], abs(float(d[k])))
-                     for k in range(3) if d[k] != 0]
+            parts = _FACE_PARTS[i]
             if all(j in solved for j, _ in parts):
                 combo = sum(w * solved[j] for j, w in parts)
                 if isinstance(combo, np.ndarray) and prog.check(combo, g * d):
@@ -464,7 +499,7 @@ def classify(bodies: Sequence[Body], contacts: Sequence[ContactPoint] | ContactA
                     if cert is None:
                         cert = prog.certificate(g * d)
                     if cert is not None:
-                        certificates.append(cert)
+                        certificates.append((cert, 1e-7 * max(1.0, float(np.linalg.norm(cert)) * g)))
                     continue
         assert lam is not None
         solved[i] = lam
@@ -476,7 +511,18 @@ def classify(bodies: Sequence[Body], contacts: Sequence[ContactPoint] | ContactA
         down = np.asarray(workcell_down, float)
         best = min(range(len(stable)), key=lambda k: (round(stable[k][1], 9), -float(stable[k][0] @ down)))
         preferred = best
-    return StabilityResult(kind, stable, preferred, held, solves=prog.solves)
+    return StabilityResult(kind, stable, preferred, prog.held, solves=prog.solves)
+
+
+def _face_parts() -> list[list[tuple[int, float]]]:
+    """Per direction of :data:`DIRECTIONS`: the face directions (indices) it combines, with
+    their non-negative weights (its components)."""
+    faces = {tuple(int(x) for x in np.round(d)): i for i, d in enumerate(DIRECTIONS[:6])}
+    return [[(faces[tuple(int(np.sign(d[k])) * int(e) for e in np.eye(3, dtype=int)[k])], abs(float(d[k])))
+             for k in range(3) if d[k] != 0] for d in DIRECTIONS]
+
+
+_FACE_PARTS = _face_parts()
 
 
 def _index(d: np.ndarray) -> int:
