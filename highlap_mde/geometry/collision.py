@@ -140,7 +140,7 @@ class SweepChecker:
         self.margin = margin
         self._fixed: dict[int, _LazyPieces] = {}
         self._fixed_boxes: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-        self._planes: dict[int, list[tuple[np.ndarray, np.ndarray]]] = {}
+        self._planes: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
         self._shrunk: dict[tuple[int, int], np.ndarray] = {}
         self._shrunk_pieces: dict[tuple[int, int], Piece] = {}
         self._swept: dict[tuple[int, int, tuple[float, ...]], Piece] = {}
@@ -217,18 +217,17 @@ class SweepChecker:
             return False
         olo, ohi = fixed
         overlap = np.all(mlo[:, None, :] <= ohi[None, :, :], axis=2) & np.all(olo[None, :, :] <= mhi[:, None, :], axis=2)
-        planes_m, verts_m = self.planes(moving), self.raw[moving]
-        planes_o, verts_o = self.planes(other), self.raw[other]
+        verts_m, verts_o = self.raw[moving], self.raw[other]
         delta = self.shrink
         for k, j in zip(*np.nonzero(overlap), strict=True):
             # exact, cheap tests first: a facet plane of either piece that stays between
             # them during the whole sweep (its normal does not turn toward the motion).
             # The moving piece is shrunk: inside its facet planes moved in by delta.
-            a, b = planes_m[k]
+            a, b = self.piece_planes(moving, int(k))
             sel = a @ d <= 1e-12
             if sel.any() and np.any((verts_o[j] @ a[sel].T).min(axis=0) + b[sel] + delta > 1e-12):
                 continue
-            a, b = planes_o[j]
+            a, b = self.piece_planes(other, int(j))
             sel = a @ d >= -1e-12
             if sel.any() and np.any((verts_m[k] @ a[sel].T).min(axis=0) + b[sel] > 1e-12):
                 continue
@@ -247,13 +246,12 @@ class SweepChecker:
         alo, ahi = self.fixed_boxes(a)
         blo, bhi = self.fixed_boxes(b)
         overlap = np.all(alo[:, None, :] <= bhi[None, :, :], axis=2) & np.all(blo[None, :, :] <= ahi[:, None, :], axis=2)
-        pa, pb = self.planes(a), self.planes(b)
         delta = self.shrink
         for k, j in zip(*np.nonzero(overlap), strict=True):
-            n, off = pa[k]
+            n, off = self.piece_planes(a, int(k))
             if len(n) and np.any((rb[j] @ n.T).min(axis=0) + off + delta > 1e-12):
                 continue
-            n, off = pb[j]
+            n, off = self.piece_planes(b, int(j))
             if len(n) and np.any((ra[k] @ n.T).min(axis=0) + off + delta > 1e-12):
                 continue
             if not len(self.shrunk(a, int(k))):
@@ -265,16 +263,18 @@ class SweepChecker:
 
     def planes(self, i: int) -> list[tuple[np.ndarray, np.ndarray]]:
         """Outward unit facet normals a and offsets b (a.x + b <= 0 inside) of each piece."""
-        out = self._planes.get(i)
+        return [self.piece_planes(i, k) for k in range(len(self.raw[i]))]
+
+    def piece_planes(self, i: int, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """The facet planes of piece k of component i (see :meth:`planes`; computed on first use)."""
+        out = self._planes.get((i, k))
         if out is None:
-            out = []
-            for v in self.raw[i]:
-                try:
-                    eq = ConvexHull(v).equations
-                    out.append((eq[:, :3], eq[:, 3]))
-                except Exception:  # a flat piece: no separating planes of its own
-                    out.append((np.zeros((0, 3)), np.zeros(0)))
-            self._planes[i] = out
+            try:
+                eq = ConvexHull(self.raw[i][k]).equations
+                out = (eq[:, :3], eq[:, 3])
+            except Exception:  # a flat piece: no separating planes of its own
+                out = (np.zeros((0, 3)), np.zeros(0))
+            self._planes[(i, k)] = out
         return out
 
     def fixed_boxes(self, i: int) -> tuple[np.ndarray, np.ndarray]:

@@ -261,19 +261,34 @@ def check_contacts(contacts: Iterable[Contact], tolerance: float = PROXIMITY_TOL
             q = cache[id(component)] = trimesh.proximity.ProximityQuery(component_mesh(component))
         return q
 
+    checked = [c for c in contacts if c.derived and c.ssr is not None]
+    # the distances of every checked point from each component's surface, one query per
+    # component (a point's distance does not depend on the other points of the query)
+    points = [np.vstack([c.region, c.region.mean(axis=0, keepdims=True)]) for c in checked]
+    asked: dict[int, list[int]] = {}
+    owner: dict[int, Any] = {}
+    for k, c in enumerate(checked):
+        for who in (c.p, c.q):
+            asked.setdefault(id(who), []).append(k)
+            owner[id(who)] = who
+    distances: dict[tuple[int, int], float] = {}
+    for key, ks in asked.items():
+        ks = list(dict.fromkeys(ks))
+        found = query(owner[key]).on_surface(np.vstack([points[k] for k in ks]))[1]
+        start = 0
+        for k in ks:
+            distances[(k, key)] = float(np.min(found[start:start + len(points[k])]))
+            start += len(points[k])
     reported: set[tuple[int, str]] = set()
-    for c in contacts:
-        if not c.derived or c.ssr is None:
-            continue
+    for k, c in enumerate(checked):
         file, line, path = location(c.ssr)
         for note in c.notes:
             if (id(c.ssr), note) not in reported:
                 reported.add((id(c.ssr), note))
                 diags.append(Diagnostic(file, line, "warning", f"{ssr_text(c.ssr)}: {note}", path))
         allowance = tolerance + c.clearance
-        points = np.vstack([c.region, c.region.mean(axis=0, keepdims=True)])
         for who, allowed in ((c.p, allowance), (c.q, allowance)):
-            dist = float(np.min(query(who).on_surface(points)[1]))
+            dist = distances[(k, id(who))]
             if dist > allowed:
                 msg = (f"{ssr_text(c.ssr)}: the derived contact lies {dist * 1000:.3f} mm from the "
                        f"surface of {who.name} (allowed {allowed * 1000:.3f} mm); the parts do not touch "
