@@ -8,7 +8,9 @@ stability). Prints nodes, hyperarcs, plans, seconds, the ratio and the time per
 hyperarc; ``--json`` prints one JSON list of records instead. On a shared machine a
 single timing is at the mercy of the other processes: an enumeration that takes under
 a second is timed ``--repeat`` times and the fastest run kept (the baseline twice when
-that is short), so that the ratio compares undisturbed runs.
+that is short, and on the star; three times on the 16-part star), in wall time and in
+CPU time of the process (``cpu_seconds``, ``ratio_cpu``: the time the process waited for
+a core left out), so that the ratio compares undisturbed runs.
 
     python bench/planner.py [--json] [--limit 10] [--repeat 5] [--out bench/planner.json]
 """
@@ -42,16 +44,19 @@ def shape(name: str, n: int) -> LiaisonGraph:
     raise ValueError(name)
 
 
-def run_one(graph: LiaisonGraph, cuts, repeat: int = 1) -> tuple[int, int, int, float]:
-    """(nodes, hyperarcs, plans, seconds): the fastest of ``repeat`` enumerations (on a
-    shared machine the minimum is the run least disturbed by other processes)."""
-    best = float("inf")
+def run_one(graph: LiaisonGraph, cuts, repeat: int = 1) -> tuple[int, int, int, float, float]:
+    """(nodes, hyperarcs, plans, seconds, cpu seconds): the fastest of ``repeat``
+    enumerations, in wall time and in this process's CPU time (on a shared machine the
+    minimum is the run least disturbed by other processes, and the CPU time leaves out
+    the time the process waited for a core)."""
+    best = best_cpu = float("inf")
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         e = enumerate_nodes(graph, cuts=cuts)
+        best_cpu = min(best_cpu, time.process_time() - c0)
         best = min(best, time.perf_counter() - t0)
     arcs = [Arc(c.parent, c.first, c.second) for cs in e.cuts.values() for c in cs]
-    return len(e.nodes), len(arcs), count_plans(arcs, e.root), best
+    return len(e.nodes), len(arcs), count_plans(arcs, e.root), best, best_cpu
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -69,25 +74,33 @@ def main(argv: list[str] | None = None) -> int:
         baseline_on = True
         while True:
             g = shape(name, n)
-            nodes, arcs, plans, seconds = run_one(g, connected_cuts)
+            nodes, arcs, plans, seconds, cpu = run_one(g, connected_cuts)
             if seconds < 1.0 and args.repeat > 1:  # short runs: the fastest of several
-                nodes, arcs, plans, seconds = run_one(g, connected_cuts, args.repeat)
-            baseline = None
+                nodes, arcs, plans, seconds, cpu = run_one(g, connected_cuts, args.repeat)
+            baseline = baseline_cpu = None
             if baseline_on or (name == "star" and g.n <= 16):
-                _, barcs, _, baseline = run_one(g, brute_force_cuts, 1 if seconds * 50 > 20 else 2)
+                # the baseline's fastest of two runs too (three for the star of the done-when
+                # figure), so that neither side of the ratio is a lucky or an unlucky run
+                runs = 3 if name == "star" and g.n == 16 else 2 if seconds * 50 < 20 or name == "star" else 1
+                _, barcs, _, baseline, baseline_cpu = run_one(g, brute_force_cuts, runs)
                 assert barcs == arcs, (name, n, barcs, arcs)
                 if baseline > args.limit:
                     baseline_on = False
             rec = {"shape": name, "n": g.n, "nodes": nodes, "hyperarcs": arcs, "plans": plans,
                    "seconds": round(seconds, 6),
-                   "baseline_seconds": None if baseline is None else round(baseline, 6)}
+                   "baseline_seconds": None if baseline is None else round(baseline, 6),
+                   "cpu_seconds": round(cpu, 6),
+                   "baseline_cpu_seconds": None if baseline_cpu is None else round(baseline_cpu, 6),
+                   # the ratio of the fastest CPU times (the least disturbed runs of both)
+                   "ratio_cpu": None if not baseline_cpu or not cpu else round(baseline_cpu / cpu, 2)}
             records.append(rec)
             if not args.json:
                 ratio = f"{baseline / seconds:8.1f}x" if baseline else "       -"
+                ratio_cpu = f"{rec['ratio_cpu']:8.1f}x" if rec["ratio_cpu"] else "       -"
                 per = seconds / max(arcs, 1) * 1e6
                 print(f"{name:8s} n={g.n:3d} nodes={nodes:9d} hyperarcs={arcs:10d} plans={plans:.3e} "
                       f"t={seconds:8.3f}s baseline={'-' if baseline is None else f'{baseline:8.3f}s'} "
-                      f"ratio={ratio} {per:6.2f} us/hyperarc", flush=True)
+                      f"ratio={ratio} cpu ratio={ratio_cpu} {per:6.2f} us/hyperarc", flush=True)
             if seconds > args.limit:
                 break
             n += steps[name]

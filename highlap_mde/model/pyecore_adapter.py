@@ -18,11 +18,12 @@ set", ``EProxy.force_resolve()`` (which returns the element) for what a proxy st
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 from pyecore.ecore import EProxy
 
-__all__ = ["xmi_id", "set_xmi_id", "proxy_href", "real", "feature_value"]
+__all__ = ["xmi_id", "set_xmi_id", "proxy_href", "real", "feature_value", "feature_values"]
 
 
 def xmi_id(obj: Any) -> str | None:
@@ -51,6 +52,16 @@ def real(obj: Any) -> Any:
     if isinstance(obj, EProxy):
         return obj.force_resolve()
     return obj
+
+
+def feature_values(obj: Any, features: Sequence[tuple[str, bool]]) -> list[Any]:
+    """:func:`feature_value` of each (name, many) of ``features``, in one call."""
+    held = obj.__dict__
+    out = []
+    for name, many in features:
+        holder = held.get(name)
+        out.append((() if many else None) if holder is None else holder if many else holder._get())
+    return out
 
 
 def feature_value(obj: Any, name: str, many: bool) -> Any:

@@ -40,7 +40,7 @@ from pyecore.resources.xmi import XMIResource
 
 from highlap_mde.errors import Diagnostic, ModelError, ValidationError
 from highlap_mde.model.metamodel import Metamodel, ecore_file, metamodel
-from highlap_mde.model.pyecore_adapter import feature_value, proxy_href, real, set_xmi_id, xmi_id
+from highlap_mde.model.pyecore_adapter import feature_values, proxy_href, real, set_xmi_id, xmi_id
 
 __all__ = [
     "ModelSet",
@@ -469,8 +469,9 @@ def _referenceable() -> frozenset[tuple[str, str]]:
     return frozenset(result)
 
 
-def _assign_ids(root: EObject) -> None:
-    """Give an ``xmi:id`` to every element that a reference can target and has none."""
+def _assign_ids(root: EObject) -> list[EObject]:
+    """Give an ``xmi:id`` to every element that a reference can target and has none; the
+    elements of the model (``root`` and everything it contains)."""
     objects = list(_all(root))
     referenceable = _referenceable()
     used = {xmi_id(o) for o in objects} - {None}
@@ -495,6 +496,7 @@ def _assign_ids(root: EObject) -> None:
             candidate, i = f"{base}_{i}", i + 1
         used.add(candidate)
         set_xmi_id(obj, candidate)
+    return objects
 
 
 def _nearest_id(obj: EObject | None) -> str:
@@ -573,15 +575,16 @@ class _Feature:
         self.first = feat.eType.eLiterals[0] if self.enum and feat.eType.eLiterals else None
 
 
-_FEATURES: dict[int, tuple[Any, list[_Feature]]] = {}
+_FEATURES: dict[int, tuple[Any, list[_Feature], list[tuple[str, bool]]]] = {}
 
 
-def _features_of(eclass: Any) -> list[_Feature]:
+def _class_features(eclass: Any) -> tuple[Any, list[_Feature], list[tuple[str, bool]]]:
+    """(the class, its saved features, their (name, many) pairs), looked up once per class."""
     hit = _FEATURES.get(id(eclass))
     if hit is None or hit[0] is not eclass:
-        hit = _FEATURES[id(eclass)] = (eclass, [_Feature(f) for f in eclass.eAllStructuralFeatures()
-                                                if not (f.derived or f.transient)])
-    return hit[1]
+        feats = [_Feature(f) for f in eclass.eAllStructuralFeatures() if not (f.derived or f.transient)]
+        hit = _FEATURES[id(eclass)] = (eclass, feats, [(f.name, f.many) for f in feats])
+    return hit
 
 
 _SPACE = re.compile(r"\s")
@@ -618,20 +621,39 @@ def _number(value: float) -> str:
     return repr(value + 0.0)
 
 
-def _values(obj: EObject, f: _Feature) -> Any:
-    """The value of a feature as ``obj.eGet`` gives it, without creating an empty holder."""
-    return feature_value(obj, f.name, f.many)
-
-
 def write_stream(root: EObject, target: Path, out: Any) -> None:
     """Write the canonical XMI of ``root`` (as saved at ``target``) to the binary stream
     ``out``, element by element: no document tree is built. The bytes are those of
     :func:`serialize_tree` (lxml's pretty print: two spaces per level, empty elements closed
     in place, attributes escaped as libxml2 does)."""
-    _assign_ids(root)
+    # the elements of this model: a reference to one of them is its fragment, as
+    # _ref_string gives it (same resource, or no resource and the same root)
+    local = {id(o) for o in _assign_ids(root)}
     root_pkg = root.eClass.ePackage
     used_packages: dict[str, Any] = {root_pkg.nsPrefix: root_pkg}
     ns_prefix = {XMI_NS: "xmi", XSI_NS: "xsi"}
+    same: dict[tuple[int, int], bool] = {}
+
+    def same_as(eclass: Any, declared: Any) -> bool:
+        key = (id(eclass), id(declared))
+        hit = same.get(key)
+        if hit is None:
+            hit = same[key] = same_class(eclass, declared)
+        return hit
+
+    # a reference into another document reads the same from every element of this one
+    # (_ref_string uses the element's resource and root only): once per target
+    remote: dict[int, tuple[Any, str, bool]] = {}
+
+    def ref(t: Any) -> tuple[Any, str, bool]:
+        if id(t) in local:
+            return t, xmi_id(t) or t.eURIFragment(), False
+        hit = remote.get(id(t))
+        if hit is None:
+            hit = remote[id(t)] = (t, *_ref_string(obj_of_refs[0], t, target, rel_cache))
+        return hit
+
+    obj_of_refs: list[Any] = [None]
 
     def qn(obj: EObject) -> str:
         pkg = obj.eClass.ePackage
@@ -644,38 +666,49 @@ def write_stream(root: EObject, target: Path, out: Any) -> None:
 
     def element(obj: EObject, tag: str, declared: Any, indent: str) -> None:
         attrs: list[str] = []
-        if declared is not None and not same_class(obj.eClass, declared):
+        if declared is not None and not same_as(obj.eClass, declared):
             attrs.append(f' xsi:type="{_attr(qn(obj))}"')
         own_id = xmi_id(obj)
         if own_id:
             attrs.append(f' xmi:id="{_attr(own_id)}"')
         children: list[tuple[str, Any]] = []  # ("text", (tag, text)) | ("obj", (child, tag, type)) | ("href", (tag, type, href))
-        for f in _features_of(obj.eClass):
-            value = _values(obj, f)
+        _, feats, pairs = _class_features(obj.eClass)
+        # the values as obj.eGet gives them, without creating empty holders
+        for f, value in zip(feats, feature_values(obj, pairs), strict=True):
             if f.kind == "attr":
                 if f.many:
+                    if not value:
+                        continue
+                    if all(type(v) is float and math.isfinite(v) for v in value):
+                        # numbers (the common case): repr gives neither a space, nor nothing,
+                        # nor a character to escape
+                        attrs.append(f' {f.name}="{" ".join([repr(v + 0.0) for v in value])}"')
+                        continue
                     items = [_number(v) if type(v) is float and math.isfinite(v) else _format(f.etype, v)
                              for v in value]
-                    if not items:
-                        continue
                     if any(not t or _SPACE.search(t) for t in items):
                         children += [("text", (f.name, t)) for t in items]
                     else:
                         attrs.append(f' {f.name}="{_attr(" ".join(items))}"')
                     continue
-                if value is None or not obj.eIsSet(f.feat):
+                # the cheap tests first (unset, or the default: not written)
+                if value is None or (not f.enum and value == f.default) or \
+                        (f.skip_first_literal and value is f.first) or not obj.eIsSet(f.feat):
                     continue
-                if not f.enum and value == f.default:
-                    continue
-                if f.skip_first_literal and value is f.first:
-                    continue
-                attrs.append(f' {f.name}="{_attr(_format(f.etype, value))}"')
+                kind = type(value)
+                if kind is float and math.isfinite(value):
+                    attrs.append(f' {f.name}="{repr(value + 0.0)}"')  # nothing to escape in a number
+                elif kind is int:
+                    attrs.append(f' {f.name}="{value}"')
+                else:
+                    attrs.append(f' {f.name}="{_attr(_format(f.etype, value))}"')
             elif f.kind == "contain":
                 for child in (list(value) if f.many else [value] if value is not None else []):
                     children.append(("obj", (child, f.name, f.etype)))
             else:
                 targets = list(value) if f.many else ([value] if value is not None else [])
-                refs = [(t, *_ref_string(obj, t, target, rel_cache)) for t in targets]
+                obj_of_refs[0] = obj
+                refs = [ref(t) for t in targets]
                 if any(cross for _, _, cross in refs):
                     # As EMF writes it: once one target is in another document, every
                     # target is a child element (local ones as href="#id"), so that the
@@ -683,7 +716,7 @@ def write_stream(root: EObject, target: Path, out: Any) -> None:
                     for t, text, cross in refs:
                         element_ = real(t) if isinstance(t, EProxy) and t.resolved else t
                         xtype = qn(element_) if not isinstance(element_, EProxy) \
-                            and not same_class(element_.eClass, f.etype) else None
+                            and not same_as(element_.eClass, f.etype) else None
                         children.append(("href", (f.name, xtype, text if cross else f"#{text}")))
                 elif refs:
                     attrs.append(f' {f.name}="{_attr(" ".join(text for _, text, _ in refs))}"')
