@@ -695,10 +695,10 @@ def write_stream(root: EObject, target: Path, out: Any) -> None:
                 if value is None or (not f.enum and value == f.default) or \
                         (f.skip_first_literal and value is f.first) or not obj.eIsSet(f.feat):
                     continue
-                kind = type(value)
-                if kind is float and math.isfinite(value):
+                vtype = type(value)
+                if vtype is float and math.isfinite(value):
                     attrs.append(f' {f.name}="{repr(value + 0.0)}"')  # nothing to escape in a number
-                elif kind is int:
+                elif vtype is int:
                     attrs.append(f' {f.name}="{value}"')
                 else:
                     attrs.append(f' {f.name}="{_attr(_format(f.etype, value))}"')
