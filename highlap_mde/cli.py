@@ -8,6 +8,7 @@ failure (with located diagnostics), 2 bad usage.
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import sys
 import traceback
@@ -15,15 +16,24 @@ from collections.abc import Sequence
 from typing import Any
 
 from highlap_mde import __version__
-from highlap_mde.commands import classify, decompose, examples, generate, plan, run, simulate, validate
 from highlap_mde.commands._common import Command, Log, Outcome, UsageError
 from highlap_mde.errors import Diagnostic, HighlapError, terminal_lines
 
 __all__ = ["main", "Outcome", "COMMANDS", "UsageError", "Log"]
 
+#: the subcommands in the order of the help, each the module of highlap_mde.commands that
+#: defines it: a command imports only its own module (``plan`` neither the simulator's
+#: front end nor the code generator's)
+_NAMES = ("validate", "plan", "classify", "decompose", "generate", "simulate", "run", "examples")
+
+
+def _command(name: str) -> Command:
+    command: Command = importlib.import_module(f"highlap_mde.commands.{name}").COMMAND
+    return command
+
 
 def _commands() -> list[Command]:
-    return [m.COMMAND for m in (validate, plan, classify, decompose, generate, simulate, run, examples)]
+    return [_command(name) for name in _NAMES]
 
 
 COMMANDS = _commands
@@ -47,7 +57,9 @@ class _SubcommandParser(_Parser):
         return parsed, extras
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The parser of every subcommand, or of the subcommand ``only`` alone (what ``main``
+    needs once the command line names it)."""
     parser = _Parser(
         prog="highlap",
         description="From an assembly model to force-controlled robot programs (HighLAP). "
@@ -55,7 +67,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"highlap-mde {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_SubcommandParser)
-    for name, help_text, add_arguments, _ in _commands():
+    for name, help_text, add_arguments, _ in (_commands() if only is None else [_command(only)]):
         p = sub.add_parser(name, help=help_text, description=help_text)
         p.add_argument("--json", action="store_true", help="print one JSON document on stdout")
         p.add_argument("--debug", action="store_true", help="show a Python traceback on internal errors")
@@ -64,12 +76,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    words = list(sys.argv[1:] if argv is None else argv)
+    only = words[0] if words and words[0] in _NAMES else None
+    parser = build_parser(only)
+    args = parser.parse_args(words)
     if not args.command:
         parser.print_help(sys.stderr)
         return 2
-    handler = {name: run for name, _, _, run in _commands()}[args.command]
+    handler = _command(args.command)[3]
     log = Log()
     try:
         outcome = handler(args, log)
