@@ -30,7 +30,11 @@ A record whose process exceeds ``--cap`` seconds is reported with ``finished: fa
 Prints one line per record, or with ``--json`` one document ``{"records": [...]}``;
 the document is always written to ``--out`` (default ``bench/scale.json``).
 
-    python bench/scale.py [--json] [--cap 120] [--family pegs] [--sizes 4,8,12] [--modes full]
+With ``--old TREE`` every record is run a second time, right after, with the ``highlap_mde``
+of that source tree (e.g. ``git archive <commit> | tar -x -C TREE``): the old code's
+figures in the same run, on the same machine load (``"code": "old"``).
+
+    python bench/scale.py [--json] [--cap 120] [--family pegs] [--sizes 4,8,12] [--modes full] [--old TREE]
 """
 
 from __future__ import annotations
@@ -112,9 +116,11 @@ def worker(family: str, n: int, mode: str, folder: Path, old_paths: bool = True)
     stage("write", lambda: models.save(graph, target))
     rec["xmi_bytes"] = target.stat().st_size
     if old_paths:
-        from highlap_mde.model.resource import serialize_tree
+        from highlap_mde.model.resource import serialize_tree, write_atomic
 
-        stage("write_tree", lambda: serialize_tree(graph, target))  # the old writer, for comparison
+        # the old writer, for comparison: the whole lxml tree, then the file
+        old_target = target.with_name("old-" + target.name)
+        stage("write_tree", lambda: write_atomic(old_target, serialize_tree(graph, target)))
 
     def load_and_classify() -> Any:
         from highlap_mde.transform.classify import classify
@@ -153,12 +159,18 @@ def worker(family: str, n: int, mode: str, folder: Path, old_paths: bool = True)
     return rec
 
 
-def run_record(family: str, n: int, mode: str, cap: float) -> dict[str, Any]:
+def run_record(family: str, n: int, mode: str, cap: float, old: str | None = None) -> dict[str, Any]:
+    """One record in a fresh process; with ``old``, the planner of that source tree (a
+    checkout of an earlier commit, put first on the module path) runs the same stages."""
     with tempfile.TemporaryDirectory(prefix="highlap-scale-") as tmp:
         cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", family, str(n), mode, tmp]
+        env = dict(os.environ)
+        if old is not None:
+            env["PYTHONPATH"] = str(Path(old).resolve()) + os.pathsep + env.get("PYTHONPATH", "")
+        load = os.getloadavg()[0]
         t0 = time.perf_counter()
         try:
-            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=cap)
+            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=cap, env=env)
         except subprocess.TimeoutExpired:
             return {"family": family, "n": n, "mode": mode, "finished": False,
                     "seconds": round(time.perf_counter() - t0, 1),
@@ -167,11 +179,13 @@ def run_record(family: str, n: int, mode: str, cap: float) -> dict[str, Any]:
             tail = (proc.stderr or proc.stdout).strip().splitlines()[-3:]
             return {"family": family, "n": n, "mode": mode, "finished": False,
                     "note": "failed: " + " | ".join(tail)}
-        return json.loads(proc.stdout.strip().splitlines()[-1])
+        rec: dict[str, Any] = json.loads(proc.stdout.strip().splitlines()[-1])
+        rec["loadavg_1min"] = round(load, 2)  # the machine's load when the record started
+        return rec
 
 
 def _line(r: dict[str, Any]) -> str:
-    head = f"{r['family']:6s} n={r['n']:3d} {r['mode']:9s}"
+    head = f"{r['family']:6s} n={r['n']:3d} {r['mode']:9s}" + (" (old)" if r.get("code") == "old" else "")
     if not r.get("finished"):
         return f"{head} not finished: {r.get('note', '')}"
     st = r["stages"]
@@ -191,6 +205,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--sizes", help="comma-separated sizes instead of the family's default list")
     parser.add_argument("--modes", default=",".join(MODES), help=f"comma-separated modes ({', '.join(MODES)})")
     parser.add_argument("--out", default=str(HERE / "scale.json"), help="the JSON file written")
+    parser.add_argument("--old", metavar="TREE",
+                        help="also run every record with the highlap_mde of this source tree (a checkout of an "
+                             "earlier commit), right after the current one: records with \"code\": \"old\"")
     parser.add_argument("--worker", nargs=4, metavar=("FAMILY", "N", "MODE", "DIR"), help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.worker:
@@ -205,6 +222,7 @@ def main(argv: list[str] | None = None) -> int:
     for family in args.family or list(synthetic.FAMILIES):
         sizes = [int(s) for s in args.sizes.split(",")] if args.sizes else synthetic.FAMILIES[family][1]
         stopped: set[str] = set()
+        stopped_old: set[str] = set()
         for n in sizes:
             for mode in modes:
                 if mode in stopped:
@@ -214,9 +232,18 @@ def main(argv: list[str] | None = None) -> int:
                     rec = run_record(family, n, mode, args.cap)
                     if not rec.get("finished"):
                         stopped.add(mode)
-                records.append(rec)
-                if not args.json:
-                    print(_line(rec), flush=True)
+                rec["code"] = "current"
+                batch = [rec]
+                if args.old and mode not in stopped_old:
+                    old_rec = run_record(family, n, mode, args.cap, args.old)
+                    old_rec["code"] = "old"
+                    if not old_rec.get("finished"):
+                        stopped_old.add(mode)
+                    batch.append(old_rec)
+                for r in batch:
+                    records.append(r)
+                    if not args.json:
+                        print(_line(r), flush=True)
                 Path(args.out).write_text(json.dumps({"records": records}, indent=1) + "\n")
     document = {"records": records, "cpus": os.cpu_count(), "cap_seconds": args.cap}
     Path(args.out).write_text(json.dumps(document, indent=1) + "\n")
