@@ -12,7 +12,7 @@ that is short, and on the star; three times on the 16-part star), in wall time a
 CPU time of the process (``cpu_seconds``, ``ratio_cpu``: the time the process waited for
 a core left out), so that the ratio compares undisturbed runs.
 
-    python bench/planner.py [--json] [--limit 10] [--repeat 5] [--out bench/planner.json]
+    python bench/planner.py [--json] [--limit 10] [--repeat 5] [--out bench/planner.json] [--shapes star]
 """
 
 from __future__ import annotations
@@ -66,10 +66,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", default=str(Path(__file__).with_name("planner.json")), help="JSON file written")
     parser.add_argument("--repeat", type=int, default=5,
                         help="time each enumeration under a second this many times and keep the fastest (default 5)")
+    parser.add_argument("--shapes", help="comma-separated shapes to run (default all); the records of the other "
+                                         "shapes in the --out file are kept")
     args = parser.parse_args(argv)
+    shapes = args.shapes.split(",") if args.shapes else ["chain", "cycle", "star", "grid", "complete"]
     records = []
     steps = {"chain": 4, "cycle": 4, "star": 1, "grid": 2, "complete": 1}
-    for name in ("chain", "cycle", "star", "grid", "complete"):
+    for name in shapes:
         n = 4
         baseline_on = True
         while True:
@@ -104,6 +107,10 @@ def main(argv: list[str] | None = None) -> int:
             if seconds > args.limit:
                 break
             n += steps[name]
+    if args.shapes and Path(args.out).exists():  # keep the other shapes' records, in the shapes' order
+        kept = [r for r in json.loads(Path(args.out).read_text()) if r["shape"] not in shapes]
+        order = ["chain", "cycle", "star", "grid", "complete"]
+        records = sorted(kept + records, key=lambda r: order.index(r["shape"]) if r["shape"] in order else len(order))
     Path(args.out).write_text(json.dumps(records, indent=1) + "\n")
     if args.json:
         print(json.dumps(records))
