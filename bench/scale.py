@@ -17,6 +17,10 @@ stages and reports, per stage, wall seconds and the peak resident memory of that
 ``seconds`` is plan + write + classify + decompose; ``seconds_old_io`` the same with
 the old writer and reader.
 
+Each stage also gives ``cpu_seconds`` (this process's CPU time: on a shared machine the
+wall time also holds the time spent waiting for a core), and the record ``cpu_seconds``
+the CPU time of plan + write + classify + decompose.
+
 Plus the counts: parts, nodes, hyperarcs (or the expanded fraction), sweeps and stability
 programmes run, cache hits, the best plan's cost and the plan count. Modes:
 
@@ -92,9 +96,10 @@ def worker(family: str, n: int, mode: str, folder: Path, old_paths: bool = True)
 
     def stage(name: str, fn: Any) -> Any:
         _peak_reset()
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         out = fn()
-        stages[name] = {"seconds": round(time.perf_counter() - t0, 4), "peak_mib": _peak_mib()}
+        stages[name] = {"seconds": round(time.perf_counter() - t0, 4), "peak_mib": _peak_mib(),
+                        "cpu_seconds": round(time.process_time() - c0, 4)}
         return out
 
     imports = time.perf_counter() - t_import
@@ -150,6 +155,8 @@ def worker(family: str, n: int, mode: str, folder: Path, old_paths: bool = True)
     rec["tasks"] = len(program.tasks)
     main_stages = ("plan", "write", "classify", "decompose")
     rec["seconds"] = round(sum(stages[k]["seconds"] for k in main_stages), 4)
+    # the same in CPU time of the process: the time it waited for a core on a busy machine left out
+    rec["cpu_seconds"] = round(sum(stages[k]["cpu_seconds"] for k in main_stages), 4)
     if old_paths:
         rec["seconds_old_io"] = round(stages["plan"]["seconds"] + stages["write_tree"]["seconds"]
                                       + stages["classify_whole"]["seconds"] + stages["decompose"]["seconds"], 4)
