@@ -91,13 +91,29 @@ def _same(a: Any, b: Any) -> bool:
                       and a.ePackage.nsURI == b.ePackage.nsURI)
 
 
+#: per class (and per class pair): the answers of _features and _conforms, which pyecore
+#: computes afresh on every call (keyed by id, with the classes kept to check the key)
+_FEATURES: dict[int, tuple[Any, list[Any]]] = {}
+_CONFORMS: dict[tuple[int, int], tuple[Any, Any, bool]] = {}
+
+
 def _conforms(eclass: Any, target: Any) -> bool:
     """Whether ``eclass`` is ``target`` or one of its subclasses."""
-    return _same(eclass, target) or any(_same(s, target) for s in eclass.eAllSuperTypes())
+    key = (id(eclass), id(target))
+    hit = _CONFORMS.get(key)
+    if hit is None or hit[0] is not eclass or hit[1] is not target:
+        ok = _same(eclass, target) or any(_same(s, target) for s in eclass.eAllSuperTypes())
+        hit = _CONFORMS[key] = (eclass, target, ok)
+    return hit[2]
 
 
 def _features(eclass: Any) -> list[Any]:
-    return [f for f in eclass.eAllStructuralFeatures() if not f.derived and not f.transient]
+    """The saved (neither derived nor transient) features of a class; not to be changed."""
+    hit = _FEATURES.get(id(eclass))
+    if hit is None or hit[0] is not eclass:
+        hit = _FEATURES[id(eclass)] = (eclass, [f for f in eclass.eAllStructuralFeatures()
+                                                if not f.derived and not f.transient])
+    return hit[1]
 
 
 def _is_reference(feat: Any) -> bool:
