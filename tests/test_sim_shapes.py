@@ -123,3 +123,33 @@ def test_a_coarse_time_step_is_refused() -> None:
     data["physics"]["time_step"] = 1 / 240
     with pytest.raises(SimulationConfigError, match="time_step"):
         load_config(data)
+
+
+def test_a_part_turned_about_its_axis_of_symmetry_is_compared_without_the_turn() -> None:
+    """A screw driven home has turned about its axis: the pose compared with the assembled one
+    keeps its swing and position and drops that turn (highlap_mde/sim/symmetry.py)."""
+    from highlap_mde.sim.shapes import Piece
+    from highlap_mde.sim.symmetry import symmetric_axis, untwisted
+
+    def cyl(z: float) -> Piece:
+        pose = np.eye(4)
+        pose[2, 3] = z
+        return Piece("cylinder", (0.002, 0.01), pose)
+
+    axis = symmetric_axis([cyl(-0.005), cyl(0.0015)])
+    assert axis is not None and np.allclose(axis[1], [0, 0, 1])
+    off = cyl(0.0)
+    off.pose[0, 3] = 0.001
+    assert symmetric_axis([cyl(0.0), off]) is None  # not on one axis
+    assert symmetric_axis([cyl(0.0), Piece("box", (0.01, 0.01, 0.01), np.eye(4))]) is None
+    ref = np.eye(4)
+    ref[:3, 3] = [0.1, 0.2, 0.01]
+    c, s = math.cos(1.3), math.sin(1.3)
+    turned = ref.copy()
+    turned[:3, :3] = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])  # 75 degrees about the axis
+    assert np.allclose(untwisted(turned, ref, *axis), ref)
+    tilt = np.eye(4)
+    tilt[:3, :3] = np.array([[1, 0, 0], [0, math.cos(0.02), -math.sin(0.02)], [0, math.sin(0.02), math.cos(0.02)]])
+    swung = untwisted(turned @ tilt, ref, *axis)  # the tilt (swing) stays an error
+    angle = math.acos((np.trace(ref[:3, :3].T @ swung[:3, :3]) - 1) / 2)
+    assert angle == pytest.approx(0.02, abs=1e-6)

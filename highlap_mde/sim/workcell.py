@@ -40,6 +40,9 @@ from highlap_mde.runtime.program import TaskSpec
 from highlap_mde.runtime.robot import Readings
 from highlap_mde.sim.config import load_config
 from highlap_mde.sim.shapes import mass_properties, sim_pieces
+from highlap_mde.sim.symmetry import symmetric_axis, untwisted
+from highlap_mde.sim.thread import Nut, threaded_pieces, threads
+from highlap_mde.sim.tools import DriverSpec, ScrewDriver, ToolChange
 from highlap_mde.sim.urdf import (
     FINGER_JOINTS,
     PALM_LINK,
@@ -240,8 +243,12 @@ class Workcell:
         self._build_table()
         self.states: dict[str, PartState] = {}
         self.clamped = set(clamped)
+        self.threads = threads(assembly, self.tasks)
+        self._symmetry: dict[str, tuple[np.ndarray, np.ndarray] | None] = {}
+        self.tool_offset: np.ndarray | None = None  # the mounted tool's TCP in the gripper's TCP frame
         self._build_parts(start_after)
         self._build_arm()
+        self._build_tools()
         self._filter = np.zeros(6)
         fc = float(phys["ft_cutoff_hz"])
         self._alpha = self.time_step / (self.time_step + 1.0 / (2.0 * math.pi * fc))
@@ -271,7 +278,7 @@ class Workcell:
         levels = _stack_levels(self.assembly)
         palette = [(0.7, 0.7, 0.75, 1), (0.8, 0.5, 0.2, 1), (0.3, 0.5, 0.8, 1), (0.4, 0.7, 0.4, 1)]
         for i, comp in enumerate(self.assembly.components):
-            pieces = sim_pieces(comp, int(phys["hole_tiles"]))
+            pieces = threaded_pieces(comp, sim_pieces(comp, int(phys["hole_tiles"])), self.threads)
             mp = mass_properties(comp)
             meshes = []
             for k, piece in enumerate(pieces):
@@ -302,6 +309,7 @@ class Workcell:
                                   if phys["sleeping"] else pybullet.ACTIVATION_STATE_DISABLE_SLEEPING)
             self.states[comp.name] = PartState(comp.name, body, 0.0 if fixed else float(comp.mass), mp.com,
                                               assembled, start, fixed, len(pieces), nominal)
+            self._symmetry[comp.name] = symmetric_axis(pieces)
         self._by_body = {s.body: s for s in self.states.values()}
 
     def _fed(self, pose: np.ndarray) -> np.ndarray:
@@ -320,8 +328,9 @@ class Workcell:
         return out
 
     def _tool_model(self) -> Any:
-        names = {t.tool for t in self.tasks if t.tool}
-        tools = list(self.assembly.tools)
+        """The jaw gripper on the flange: the tasks' gripper (a screw driver is a tool it mounts)."""
+        names = {t.tool for t in self.tasks if t.tool} | {n for t in self.tasks for n in t.tool_kinds}
+        tools = [t for t in self.assembly.tools if str(t.kind) != "screw_driver"] or list(self.assembly.tools)
         for tool in tools:
             if tool.name in names or not names:
                 return tool
@@ -401,6 +410,28 @@ class Workcell:
         self._accel = np.zeros(3)
         self.located: Frame | None = None
 
+    def _build_tools(self) -> None:
+        """The screw driver the tasks name (``highlap_mde/sim/tools.py``), standing in its
+        tool station, and a nut for each thread of a Screwing task (``thread.py``)."""
+        self.driver: ScrewDriver | None = None
+        self.change: ToolChange | None = None
+        self._change_started = False
+        names = {n for t in self.tasks for n, k in t.tool_kinds.items() if k == "screw_driver"}
+        for tool in self.assembly.tools:
+            if str(tool.kind) == "screw_driver" and tool.name in names:
+                spec = DriverSpec.from_tool(tool, self.tool_spec.jaw_length)
+                down = np.diag([1.0, -1.0, -1.0, 1.0])  # z down, as the tasks' TCP frames
+                self.driver = ScrewDriver(self.p, spec, self._dir, self.config.get("tool_station") or {}, down,
+                                          self.margin, float(self.config["table"]["top"]))
+                com = np.array([0.0, 0.0, spec.collar_length + spec.body_length / 2])
+                self._driver_state = PartState(spec.name, self.driver.body, spec.mass, com, self.driver.dock,
+                                               self.driver.dock, False, 3, self.driver.dock)
+                self._by_body[self.driver.body] = self._driver_state
+                break
+        self.nuts = [Nut(self.p, th, self._dir, self.states[th.screw].body, self.states[th.hole].body,
+                         self.states[th.hole].static) for th in self.threads
+                     if th.screw in self.states and th.hole in self.states]
+
     def _settle(self, seconds: float, sleeping: bool) -> None:
         for _ in range(int(round(seconds / self.time_step))):
             self.p.stepSimulation()
@@ -430,7 +461,9 @@ class Workcell:
     # ------------------------------------------------------------------ state
     def part_pose(self, name: str) -> np.ndarray:
         """The world pose (4x4) of the base frame of part ``name``, as simulated."""
-        s = self.states[name]
+        return self._body_pose(self.states[name])
+
+    def _body_pose(self, s: PartState) -> np.ndarray:
         pos, orn = self.p.getBasePositionAndOrientation(s.body)
         M = _matrix(pos, orn)
         # pybullet reports the inertial frame; the URDF's inertial frame has the base frame's axes
@@ -443,29 +476,50 @@ class Workcell:
         ``start``) pose."""
         s = self.states[name]
         ref = s.assembled if reference == "assembled" else s.start
-        M = self.part_pose(name)
+        M = self._compared_pose(name, ref)
         d = float(np.linalg.norm(M[:3, 3] - ref[:3, 3]))
         R = ref[:3, :3].T @ M[:3, :3]
         angle = math.acos(max(-1.0, min(1.0, (np.trace(R) - 1.0) / 2.0)))
         return d, angle
 
+    def _compared_pose(self, name: str, reference: np.ndarray) -> np.ndarray:
+        """The pose of part ``name`` as it is compared with ``reference``: a part symmetric
+        about an axis (all its pieces cylinders on it, ``symmetry.py``) turned back about
+        it, as its turn there is not seen (a screw driven home)."""
+        M = self.part_pose(name)
+        axis = self._symmetry.get(name)
+        return M if axis is None else untwisted(M, reference, *axis)
+
     def parts(self) -> list[PartPose]:
-        """Every part now, in model order: its pose, assembled pose and supply pose
-        (None for a part that starts in place), base frames in the world frame."""
+        """Every part now, in model order: its pose (a symmetric part's turned back about its
+        axis toward the assembled pose, :meth:`_compared_pose`), assembled pose and supply
+        pose (None for a part that starts in place), base frames in the world frame."""
         supply = supply_poses(self.assembly, self.tasks)
-        return [PartPose(n, matrix_frame(self.part_pose(n)), matrix_frame(s.assembled),
+        return [PartPose(n, matrix_frame(self._compared_pose(n, s.assembled)), matrix_frame(s.assembled),
                          matrix_frame(supply[n]) if n in supply and not s.static else None)
                 for n, s in self.states.items()]
 
+    def _gripper_tcp(self) -> np.ndarray:
+        """The jaw gripper's TCP (the finger tips), world."""
+        st = self.p.getLinkState(self.arm, self.tcp_link, computeForwardKinematics=True)
+        return _matrix(st[4], st[5])
+
     def tcp_frame(self) -> Frame:
-        """The TCP pose now (world; computed once per control step)."""
+        """The TCP pose in use now (world; computed once per control step): the gripper's, or the
+        mounted tool's (the gripper's times ``tool_offset``)."""
         cached = self._tcp_cache
         if cached is not None and cached[0] == self._tick:
             return cached[1]
-        st = self.p.getLinkState(self.arm, self.tcp_link, computeForwardKinematics=True)
-        tcp = matrix_frame(_matrix(st[4], st[5]))
+        M = self._gripper_tcp()
+        tcp = matrix_frame(M if self.tool_offset is None else M @ self.tool_offset)
         self._tcp_cache = (self._tick, tcp)
         return tcp
+
+    def _gripper_target(self, target: Frame) -> Frame:
+        """The gripper TCP pose that puts the TCP in use at ``target``."""
+        if self.tool_offset is None:
+            return target
+        return matrix_frame(frame_matrix(target) @ np.linalg.inv(self.tool_offset))
 
     def contact_count(self) -> int:
         return len(self.p.getContactPoints())
@@ -503,8 +557,8 @@ class Workcell:
         self.tip_local = None
         if self.held is None:
             self._beam = False
-        if task.tool:
-            self.tool = task.tool
+        if task.tool and (self.driver is None or task.tool != self.driver.spec.name):
+            self.tool = task.tool  # a driver is on the flange only once ChangeTool has mounted it
         if self.held is None and task.active:
             self.opening = self._preshape(task)
             if not self.closing:
@@ -542,10 +596,17 @@ class Workcell:
         if self.tip_local is not None:
             t = frame_matrix(tcp) @ self.tip_local
             tip = (float(t[0, 3]), float(t[1, 3]), float(t[2, 3]))
-        return Readings(time=round(self.time, 9), tcp=tcp, gripper_closed=self.gripper_closed,
+        closed = self.gripper_closed
+        if self.driver is not None and self.driver.mounted:
+            # the mounted driver: Ig is its spindle running, Ep a part on (or at) its bit
+            closed = self.driver.running
+            between = self.driver.bit_hold is not None or self.driver.sensed({self.arm}) is not None
+        else:
+            between = self.part_between_jaws()
+        return Readings(time=round(self.time, 9), tcp=tcp, gripper_closed=closed,
                         force=(float(force[0]), float(force[1]), float(force[2])),
                         torque=(float(torque[0]), float(torque[1]), float(torque[2])),
-                        part_between_jaws=self.part_between_jaws(), part_tip=tip, part_pose=self.located,
+                        part_between_jaws=between, part_tip=tip, part_pose=self.located,
                         emergency=False, destroy=destroy, tool=self.tool, fault=self.fault)
 
     def move(self, target: Frame, speed: float) -> None:
@@ -588,6 +649,9 @@ class Workcell:
         self._readings = None
         self.setpoint = self._start_setpoint()
         self.motion = _Motion("hold", self.setpoint)
+        if self.driver is not None and self.driver.mounted:
+            self.driver.motor(on)
+            return
         if on:
             self.closing = True
             self._fingers(0.0)
@@ -602,7 +666,83 @@ class Workcell:
         if tool not in known:
             self.fault = f"no tool {tool!r} in the workcell"
             return
+        d = self.driver
+        if d is not None and (tool == d.spec.name) != d.mounted:
+            # mount the driver from its station, or put it back
+            # back to the commanded TCP pose (not the measured one, which lags it): the next
+            # primitive starts where the program left the TCP
+            sp = frame_matrix(self.setpoint)
+            self.change = ToolChange(tool, not d.mounted, d, frame_matrix(self._gripper_target(self.setpoint)), sp,
+                                     self.tool_spec.jaw_length, float(self.config["gripper"]["open_margin"]))
+            self._change_started = False
+            return
         self.tool = tool
+
+    def _tool_change(self) -> None:
+        """One control step of the tool change under way (``tools.ToolChange``)."""
+        c = self.change
+        d = self.driver
+        assert c is not None and d is not None
+        s = c.step
+        done = False
+        q = [self.p.getJointState(self.arm, j)[0] for j in self.finger]
+        if s.kind == "move":
+            if not self._change_started:
+                assert s.target is not None
+                target = s.target @ self.tool_offset if s.gripper and self.tool_offset is not None else s.target
+                self._start_motion(_Motion("move", matrix_frame(target), s.speed))
+                if self.fault:
+                    self.change = None
+                    return
+            else:
+                m = self.motion
+                done = self.setpoint.distance(m.target) < 1e-9 and self.tcp_frame().distance(m.target) < 5e-4
+        elif s.kind == "open":
+            if not self._change_started:
+                self.opening = c.opening
+                self.closing = False
+                self._fingers(c.opening / 2)
+            done = min(q) >= c.opening / 2 - 1e-4
+        elif s.kind == "close":
+            if not self._change_started:
+                self.motion = _Motion("hold", self.setpoint)
+                self.closing = True
+                self.gripper_closed = False
+                self._fingers(0.0)
+            done = self.held is self._driver_state
+            if not done and self.gripper_closed:
+                self.fault = f"tool change: {d.spec.name} is not between the jaws"
+                self.change = None
+                return
+        elif s.kind == "offset":
+            G = self._gripper_tcp()
+            offset = np.eye(4)  # the driver is round: its TCP keeps the gripper's axes, at the bit's tip
+            offset[:3, 3] = G[:3, :3].T @ (d.tip_pose()[:3, 3] - G[:3, 3])
+            self.tool_offset = offset
+            self._tcp_cache = None  # the TCP in use changed within this control step
+            self.setpoint = self.tcp_frame()
+            d.mounted = True
+            done = True
+        elif s.kind == "release":
+            if not self._change_started:
+                self.motion = _Motion("hold", self.setpoint)
+                self.closing = False
+                self._release()
+                d.mounted = False
+                self.tool_offset = None
+                self._tcp_cache = None
+                self.setpoint = self.tcp_frame()
+                self.motion = _Motion("hold", self.setpoint)
+                self._fingers(c.opening / 2)
+            done = min(q) >= c.opening / 2 - 1e-4
+        else:  # done
+            self.tool = c.tool
+            self.change = None
+            self.motion = _Motion("hold", self.setpoint)
+            return
+        self._change_started = not done
+        if done:
+            c.index += 1
 
     def locate_object(self, name: str) -> Frame | None:
         """The camera's measurement of part ``name``'s base frame (world), with the
@@ -668,6 +808,8 @@ class Workcell:
 
     def step(self) -> None:
         started = time.perf_counter()
+        if self.change is not None:
+            self._tool_change()
         self._control()
         for _ in range(self.substeps):
             self.p.stepSimulation()
@@ -677,6 +819,10 @@ class Workcell:
         self.time += self.dt
         self.steps += 1
         self._grasp_check()
+        if self.driver is not None:
+            self.driver.update({s.body for s in self.states.values() if not s.static}, {self.arm})
+        for nut in self.nuts:
+            nut.engage()
         self.wall += time.perf_counter() - started
         if self.steps % 5 == 0:  # every 20 ms: contact count and the deepest contact
             points = self.p.getContactPoints()
@@ -709,7 +855,7 @@ class Workcell:
         mass = self._outboard_total
         first = np.asarray([st[0] for st in states], float).T @ self._outboard_mass_array
         if self.held is not None and self.held_local is not None:
-            tcp = frame_matrix(self.tcp_frame())
+            tcp = self._gripper_tcp()
             com = (tcp @ self.held_local @ np.r_[self.held.com_local, 1.0])[:3]
             first = first + self.held.mass * com
             mass += self.held.mass
@@ -803,9 +949,10 @@ class Workcell:
         """Both pads press on ``part``: hold it (a fixed constraint at the pose it has
         now, its force limited to what the pads' friction holds, or friction alone)."""
         self.held = part
-        tcp = frame_matrix(self.tcp_frame())
-        self.held_local = np.linalg.inv(tcp) @ self.part_pose(part.name)
-        self.tip_local = self._measured_tip(tcp)
+        tcp = self._gripper_tcp()
+        self.held_local = np.linalg.inv(tcp) @ self._body_pose(part)
+        # the tip of a part the task grasps (not of a tool the gripper mounts)
+        self.tip_local = None if self.states.get(part.name) is not part else self._measured_tip(tcp)
         if self.config["gripper"]["grasp"] != "constraint":
             return
         # constraint frames are relative to the centres of mass of the palm and of the part
@@ -834,7 +981,9 @@ class Workcell:
         return np.linalg.inv(tcp) @ frame_matrix(expected) @ frame_matrix(task.tip)
 
     def _friction(self, part: PartState) -> float:
-        comp = next(c for c in self.assembly.components if c.name == part.name)
+        comp = next((c for c in self.assembly.components if c.name == part.name), None)
+        if comp is None:  # a tool the gripper mounts (its collar: steel, 0.5)
+            return 0.5
         return float(comp.friction) if comp.friction else 0.3
 
     def _release(self) -> None:
@@ -849,8 +998,9 @@ class Workcell:
         """None when the arm reaches ``target`` within its joint limits, else why not."""
         tol = float(self.config["control"]["reach_tolerance"])
         err = math.inf
+        gripper = self._gripper_target(target)
         for seed in (self._q(), self.rest):  # from where the arm is, else from its rest pose
-            q = self.kin.ik(target, seed, self.lower, self.upper, self.ranges, self.rest, self.opening / 2)
+            q = self.kin.ik(gripper, seed, self.lower, self.upper, self.ranges, self.rest, self.opening / 2)
             err = min(err, self._ik_error(target, q))
             if err <= tol:
                 break
@@ -863,12 +1013,14 @@ class Workcell:
         return [float(st[0]) for st in self.p.getJointStates(self.arm, self.joints)]
 
     def _ik(self, target: Frame, seed: list[float] | None = None, rounds: int = 8, iterations: int = 100) -> list[float]:
-        return self.kin.ik(target, seed if seed is not None else self._q(), self.lower, self.upper, self.ranges,
+        return self.kin.ik(self._gripper_target(target), seed if seed is not None else self._q(), self.lower, self.upper, self.ranges,
                            self.rest, self.opening / 2, rounds=rounds, nullspace=seed is None, iterations=iterations)
 
     def _ik_error(self, target: Frame, q: list[float]) -> float:
         """TCP position error (m) of joint angles ``q`` against ``target``."""
         M = self.kin.tcp(q)
+        if self.tool_offset is not None:
+            M = M @ self.tool_offset
         R = frame_matrix(target)[:3, :3].T @ M[:3, :3]
         angle = math.acos(max(-1.0, min(1.0, (float(np.trace(R)) - 1.0) / 2.0)))
         # an orientation error counts as the displacement it causes 0.1 m from the TCP

@@ -1,0 +1,71 @@
+"""Rotational symmetry of a part, for comparing its pose with the assembled one.
+
+Units: metres, radians; frames are the part's base frame and the world frame.
+
+A part whose simulator pieces are all cylinders on one axis (a screw, a pin) looks
+the same turned about that axis: its turn about it is not an error of its pose (a
+screw driven home has turned many times). :func:`symmetric_axis` finds the axis and
+:func:`untwisted` removes the turn about it from a pose before it is compared.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from highlap_mde.sim.shapes import Piece
+
+__all__ = ["symmetric_axis", "untwisted"]
+
+
+def symmetric_axis(pieces: Sequence[Piece]) -> tuple[np.ndarray, np.ndarray] | None:
+    """(point, unit axis) in the base frame when every piece is a cylinder on one axis, else None."""
+    if not pieces or any(p.kind != "cylinder" for p in pieces):
+        return None
+    point = np.asarray(pieces[0].pose[:3, 3], float)
+    axis = np.asarray(pieces[0].pose[:3, 2], float)
+    for p in pieces[1:]:
+        if abs(abs(float(p.pose[:3, 2] @ axis)) - 1.0) > 1e-9:
+            return None
+        off = p.pose[:3, 3] - point
+        if float(np.linalg.norm(off - (off @ axis) * axis)) > 1e-9:
+            return None
+    return point, axis
+
+
+def _rotation(axis: np.ndarray, angle: float) -> np.ndarray:
+    x, y, z = axis
+    c, s = math.cos(angle), math.sin(angle)
+    C = 1.0 - c
+    return np.array([[c + x * x * C, x * y * C - z * s, x * z * C + y * s],
+                     [y * x * C + z * s, c + y * y * C, y * z * C - x * s],
+                     [z * x * C - y * s, z * y * C + x * s, c + z * z * C]])
+
+
+def untwisted(pose: np.ndarray, reference: np.ndarray, point: np.ndarray, axis: np.ndarray) -> np.ndarray:
+    """``pose`` (4x4, world) turned back about the part's axis (``point``, ``axis`` in its
+    base frame) by the twist of its rotation relative to ``reference`` about that axis
+    (the swing-twist decomposition), so that a symmetric part is compared by its swing
+    and position alone."""
+    R = reference[:3, :3].T @ pose[:3, :3]
+    w = math.sqrt(max(0.0, 1.0 + float(np.trace(R)))) / 2.0
+    v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    v = v / (4.0 * w) if w > 1e-9 else _axis_of(R)
+    twist = 2.0 * math.atan2(float(v @ axis), w)
+    T = np.eye(4)
+    T[:3, :3] = _rotation(axis, -twist)
+    T[:3, 3] = point - T[:3, :3] @ point
+    return pose @ T
+
+
+def _axis_of(R: np.ndarray) -> np.ndarray:
+    """The (unnormalised, sin-scaled) vector part for a half-turn rotation."""
+    i = int(np.argmax(np.diag(R)))
+    v = np.zeros(3)
+    v[i] = math.sqrt(max(0.0, (1.0 + R[i, i]) / 2.0))
+    for j in range(3):
+        if j != i:
+            v[j] = (R[i, j] + R[j, i]) / (4.0 * v[i]) if v[i] > 1e-12 else 0.0
+    return v
