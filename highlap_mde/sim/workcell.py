@@ -888,7 +888,7 @@ class Workcell:
         ls = self.p.getLinkStates(self.arm, self.finger)
         grip = self.config["gripper"]
         up = float(grip["light_barrier_height"])
-        tcp = frame_matrix(self.tcp_frame())
+        tcp = self._gripper_tcp()
         z = tcp[:3, 2]
         a = np.asarray(ls[0][4], float)
         b = np.asarray(ls[1][4], float)
