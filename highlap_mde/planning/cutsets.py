@@ -24,6 +24,7 @@ memoises nodes, so each subassembly appears once however many cuts produce it.
 
 from __future__ import annotations
 
+import gc
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
@@ -231,6 +232,22 @@ def enumerate_nodes(
     ``None`` to reject the cut, anything else is kept as the cut's payload.
     Both halves of an accepted cut become nodes (memoised by mask).
     """
+    # without an acceptor the enumeration makes integers, tuples and cuts only, no
+    # reference cycle: the cyclic garbage collector would walk the growing graph again and
+    # again (half of the time of the 16-part star's 245,760 cuts), so it waits meanwhile
+    paused = accept is None and allowed is None and gc.isenabled()
+    if paused:
+        gc.disable()
+    try:
+        return _enumerate(graph, root, accept, allowed, cuts, progress)
+    finally:
+        if paused:
+            gc.enable()
+
+
+def _enumerate(graph: LiaisonGraph, root: int | None, accept: Callable[[int, int, int], Any] | None,
+               allowed: Callable[[int], bool] | None, cuts: Callable[[LiaisonGraph, int], list[tuple[int, int]]],
+               progress: Callable[[str], None] | None) -> Enumeration:
     root = graph.full if root is None else root
     if not graph.connected(root):
         raise ValueError("the root subassembly is not connected in the liaison graph")
