@@ -475,20 +475,39 @@ def _assign_ids(root: EObject) -> list[EObject]:
     objects = list(_all(root))
     referenceable = _referenceable()
     used = {xmi_id(o) for o in objects} - {None}
+    # an element's place in its container's list, and the nearest id above a container: a
+    # container comes before its contents in ``objects``, so its id (or none) is final by
+    # then and the answer is the same for all its contents
+    positions: dict[tuple[int, str], dict[int, int]] = {}
+    nearest: dict[int, str] = {}
+    targetable: dict[int, bool] = {}  # by class
     for obj in objects:
         if xmi_id(obj):
             continue
         container = obj.eContainer()
-        key = _key_of(obj)
         if container is None or not isinstance(container, EObject):
-            base = key or obj.eClass.name
+            base = _key_of(obj) or obj.eClass.name
         else:
-            if (obj.eClass.ePackage.nsURI, obj.eClass.name) not in referenceable:
-                continue
+            eclass = obj.eClass
+            ok = targetable.get(id(eclass))
+            if ok is None:
+                ok = targetable[id(eclass)] = (eclass.ePackage.nsURI, eclass.name) in referenceable
+            if not ok:
+                continue  # no reference can point to it: it needs no id
+            key = _key_of(obj)
             if key is None:
                 feat = obj.eContainmentFeature()
-                key = feat.name + (str(list(container.eGet(feat)).index(obj)) if feat.many else "")
-            parent = _nearest_id(container)
+                if feat.many:
+                    where = positions.get((id(container), feat.name))
+                    if where is None:
+                        where = positions[(id(container), feat.name)] = {
+                            id(x): k for k, x in enumerate(container.eGet(feat))}
+                    key = feat.name + str(where[id(obj)])
+                else:
+                    key = feat.name
+            parent = nearest.get(id(container))
+            if parent is None:
+                parent = nearest[id(container)] = _nearest_id(container)
             base = f"{parent}.{key}" if parent and container.eContainer() is not None else key
         base = _SAFE_ID.sub("_", base).strip("_") or obj.eClass.name
         candidate, i = base, 2
