@@ -32,11 +32,17 @@ def xmi_id(obj: Any) -> str | None:
     return str(value) if value else None
 
 
-def set_xmi_id(obj: Any, value: str | None) -> None:
+_OWN = object()
+
+
+def set_xmi_id(obj: Any, value: str | None, resource: Any = _OWN) -> None:
     """Give the element the ``xmi:id`` ``value`` and register it with the element's
-    resource, as pyecore's reader does, so that ``#value`` references resolve."""
+    resource, as pyecore's reader does, so that ``#value`` references resolve.
+    ``resource``: the element's resource when the caller knows it already (that of its
+    root: pyecore finds it by walking up the containers)."""
     obj._internal_id = value
-    resource = obj.eResource
+    if resource is _OWN:
+        resource = obj.eResource
     if value and resource is not None:
         resource.uuid_dict[value] = obj
 

@@ -406,29 +406,32 @@ def _contents_below(obj: EObject) -> Iterator[EObject]:
 def _key_of(obj: EObject) -> str | None:
     """The name-like key of an element: its name or label, ``node50`` for a numbered
     element, ``Spacer1.Shaft1-fits-Sideplate1.Hole1`` for a spatial relation."""
-    if obj.eClass.name == "SpatialRelation":
+    eclass = obj.eClass
+    names, numbered, spatial, lower = _key_features(eclass)
+    if spatial:
         fp, fq = obj.featureP, obj.featureQ
         if fp is not None and fq is not None and obj.type is not None:
             return f"{_qualified(fp)}-{obj.type.name}-{_qualified(fq)}"
-    names, numbered = _key_features(obj.eClass)
     for attr in names:
         value = getattr(obj, attr)
         if value:
             return str(value)
     if numbered:
-        return f"{obj.eClass.name.lower()}{obj.number}"
+        return f"{lower}{obj.number}"
     return None
 
 
-_KEY_FEATURES: dict[int, tuple[Any, tuple[list[str], bool]]] = {}
+_KEY_FEATURES: dict[int, tuple[Any, tuple[list[str], bool, bool, str]]] = {}
 
 
-def _key_features(eclass: Any) -> tuple[list[str], bool]:
-    """(the single-valued name-like attributes of a class, whether it has a ``number``)."""
+def _key_features(eclass: Any) -> tuple[list[str], bool, bool, str]:
+    """(the single-valued name-like attributes of a class, whether it has a ``number``,
+    whether it is a spatial relation, its name in lower case)."""
     hit = _KEY_FEATURES.get(id(eclass))
     if hit is None or hit[0] is not eclass:
         names = [a for a in _ID_ATTRS if (f := eclass.findEStructuralFeature(a)) is not None and not f.many]
-        hit = _KEY_FEATURES[id(eclass)] = (eclass, (names, eclass.findEStructuralFeature("number") is not None))
+        hit = _KEY_FEATURES[id(eclass)] = (eclass, (names, eclass.findEStructuralFeature("number") is not None,
+                                                    eclass.name == "SpatialRelation", eclass.name.lower()))
     return hit[1]
 
 
@@ -474,15 +477,17 @@ def _assign_ids(root: EObject) -> list[EObject]:
     elements of the model (``root`` and everything it contains)."""
     objects = list(_all(root))
     referenceable = _referenceable()
-    used = {xmi_id(o) for o in objects} - {None}
+    ids = [xmi_id(o) for o in objects]
+    used = set(ids) - {None}
     # an element's place in its container's list, and the nearest id above a container: a
     # container comes before its contents in ``objects``, so its id (or none) is final by
     # then and the answer is the same for all its contents
     positions: dict[tuple[int, str], dict[int, int]] = {}
     nearest: dict[int, str] = {}
     targetable: dict[int, bool] = {}  # by class
-    for obj in objects:
-        if xmi_id(obj):
+    resource = root.eResource  # every element's: they are all below the root
+    for obj, own in zip(objects, ids, strict=True):
+        if own:
             continue
         container = obj.eContainer()
         if container is None or not isinstance(container, EObject):
@@ -514,7 +519,7 @@ def _assign_ids(root: EObject) -> list[EObject]:
         while candidate in used:
             candidate, i = f"{base}_{i}", i + 1
         used.add(candidate)
-        set_xmi_id(obj, candidate)
+        set_xmi_id(obj, candidate, resource)
     return objects
 
 
@@ -685,13 +690,14 @@ def write_stream(root: EObject, target: Path, out: Any) -> None:
 
     def element(obj: EObject, tag: str, declared: Any, indent: str) -> None:
         attrs: list[str] = []
-        if declared is not None and not same_as(obj.eClass, declared):
+        eclass = obj.eClass
+        if declared is not None and eclass is not declared and not same_as(eclass, declared):
             attrs.append(f' xsi:type="{_attr(qn(obj))}"')
         own_id = xmi_id(obj)
         if own_id:
             attrs.append(f' xmi:id="{_attr(own_id)}"')
         children: list[tuple[str, Any]] = []  # ("text", (tag, text)) | ("obj", (child, tag, type)) | ("href", (tag, type, href))
-        _, feats, pairs = _class_features(obj.eClass)
+        _, feats, pairs = _class_features(eclass)
         # the values as obj.eGet gives them, without creating empty holders
         for f, value in zip(feats, feature_values(obj, pairs), strict=True):
             if f.kind == "attr":
@@ -710,9 +716,10 @@ def write_stream(root: EObject, target: Path, out: Any) -> None:
                     else:
                         attrs.append(f' {f.name}="{_attr(" ".join(items))}"')
                     continue
-                # the cheap tests first (unset, or the default: not written)
+                # the cheap tests first (unset, or the default: not written); an attribute
+                # that is not an enum and differs from its default has been set
                 if value is None or (not f.enum and value == f.default) or \
-                        (f.skip_first_literal and value is f.first) or not obj.eIsSet(f.feat):
+                        (f.skip_first_literal and value is f.first) or (f.enum and not obj.eIsSet(f.feat)):
                     continue
                 vtype = type(value)
                 if vtype is float and math.isfinite(value):
@@ -728,7 +735,7 @@ def write_stream(root: EObject, target: Path, out: Any) -> None:
                 targets = list(value) if f.many else ([value] if value is not None else [])
                 obj_of_refs[0] = obj
                 refs = [ref(t) for t in targets]
-                if any(cross for _, _, cross in refs):
+                if any([cross for _, _, cross in refs]):
                     # As EMF writes it: once one target is in another document, every
                     # target is a child element (local ones as href="#id"), so that the
                     # order of the list survives (an IDREFS attribute is read after them).
@@ -738,7 +745,7 @@ def write_stream(root: EObject, target: Path, out: Any) -> None:
                             and not same_as(element_.eClass, f.etype) else None
                         children.append(("href", (f.name, xtype, text if cross else f"#{text}")))
                 elif refs:
-                    attrs.append(f' {f.name}="{_attr(" ".join(text for _, text, _ in refs))}"')
+                    attrs.append(f' {f.name}="{_attr(" ".join([text for _, text, _ in refs]))}"')
         if tag is None:  # the root: its attributes follow the namespace declarations
             root_attrs.extend(attrs)
         else:
@@ -846,7 +853,7 @@ def serialize_tree(root: EObject, target: Path) -> bytes:
             else:
                 targets = list(value) if feat.many else ([value] if value is not None else [])
                 refs = [(t, *_ref_string(obj, t, target)) for t in targets]
-                if any(cross for _, _, cross in refs):
+                if any([cross for _, _, cross in refs]):
                     # As EMF writes it: once one target is in another document, every
                     # target is a child element (local ones as href="#id"), so that the
                     # order of the list survives (an IDREFS attribute is read after them).
