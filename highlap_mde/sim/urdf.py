@@ -44,7 +44,8 @@ class GripperSpec:
     at the TCP), ``jaw_width`` wide (along x), ``jaw_thickness`` thick (along y);
     ``mass`` of the whole gripper (palm 70 %, each finger 15 %); ``grip_force`` the
     force limit of each finger's prismatic joint; ``pad_friction`` the pads'
-    friction coefficient.
+    friction coefficient; ``mount_angle`` (rad) turns the gripper about the flange's
+    z axis (the workcell's ``gripper.mount_angle``).
     """
 
     opening: float
@@ -55,6 +56,7 @@ class GripperSpec:
     mass: float
     grip_force: float
     pad_friction: float
+    mount_angle: float = 0.0
 
     @property
     def palm_height(self) -> float:
@@ -130,7 +132,7 @@ def arm_urdf(panda: Path, gripper: GripperSpec) -> str:
     half = g.opening / 2
     parts = [
         f'<joint name="{SENSOR_JOINT}" type="fixed"><parent link="panda_link8"/><child link="{PALM_LINK}"/>'
-        '<origin xyz="0 0 0" rpy="0 0 0"/></joint>',
+        f'<origin xyz="0 0 0" rpy="0 0 {g.mount_angle:.12g}"/></joint>',
         f'<link name="{PALM_LINK}">{_inertial(palm_mass, (0, 0, g.palm_height / 2), _box_inertia(palm_mass, palm))}'
         f'<collision><origin xyz="0 0 {g.palm_height / 2:.12g}"/><geometry><box size="{_f(palm)}"/></geometry></collision>'
         f'<visual><origin xyz="0 0 {g.palm_height / 2:.12g}"/><geometry><box size="{_f(palm)}"/></geometry></visual></link>',

@@ -344,7 +344,8 @@ class Workcell:
             opening=float(tool.maxOpening) if tool is not None else 0.08, tcp=tcp,
             jaw_length=float(getattr(tool, "jawLength", 0.05)), jaw_width=float(getattr(tool, "jawWidth", 0.02)),
             jaw_thickness=float(getattr(tool, "jawThickness", 0.008)), mass=float(getattr(tool, "mass", 0.8)),
-            grip_force=float(getattr(tool, "gripForce", 40.0)), pad_friction=float(getattr(tool, "padFriction", 1.0)))
+            grip_force=float(getattr(tool, "gripForce", 40.0)), pad_friction=float(getattr(tool, "padFriction", 1.0)),
+            mount_angle=float(self.config["gripper"].get("mount_angle", 0.0)))
         self.tool = tool.name if tool is not None else ""
         urdf = self._dir / "arm.urdf"
         urdf.write_text(arm_urdf(Path(pybullet_data.getDataPath()) / robot["urdf"], self.tool_spec), encoding="utf-8")
