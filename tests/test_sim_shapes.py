@@ -153,3 +153,62 @@ def test_a_part_turned_about_its_axis_of_symmetry_is_compared_without_the_turn()
     swung = untwisted(turned @ tilt, ref, *axis)  # the tilt (swing) stays an error
     angle = math.acos((np.trace(ref[:3, :3].T @ swung[:3, :3]) - 1) / 2)
     assert angle == pytest.approx(0.02, abs=1e-6)
+
+
+MOTOR = load(data_dir("examples") / "motor" / "motor.assembly.xmi")
+
+
+@pytest.mark.parametrize("name", ["case_right", "gear"])
+def test_a_bored_boss_and_a_bored_disc_are_box_tiles_with_the_hole_open(name: str) -> None:
+    """The motor's housing (a Union of a plate, a boss and walls, minus the bore) and its
+    gear (a disc minus its bore) are cut operand by operand into boxes: no convex hulls,
+    whose margin pybullet's URDF loader sets on its own."""
+    comp = next(c for c in MOTOR.components if c.name == name)
+    pieces = sim_pieces(comp, 16)
+    assert pieces and all(p.kind in ("box", "cylinder") for p in pieces)
+    exact = to_manifold(component_mesh(comp, world=False))
+    union = _union(pieces)
+    extra = (union - exact).volume() * 1e9
+    missing = (exact - union).volume() * 1e9
+    # left out: the 16-gon corners of the bore (r 10.3 mm: 4.4 mm^2 of section) and the segments
+    # between the boss's or disc's circle and its inscribed 16-gon (r 20 mm: 32 mm^2): the gear,
+    # 8 mm thick, 290 mm^3; the housing's r 22 boss, 6 mm, and its 16 mm bore, 300 mm^3
+    assert extra < 5.0, f"{name}: {extra:.2f} mm^3 of pieces outside the solid"
+    assert missing < 320.0, f"{name}: {missing:.2f} mm^3 of the solid not covered"
+    bore = next(f for f in comp.features if f.name.startswith("hole"))
+    clearance = (union ^ Manifold.cylinder(0.2, float(bore.radius) - 1e-5, float(bore.radius) - 1e-5, 64)
+                 .translate((0.0, 0.0, -0.1)))
+    assert clearance.volume() * 1e9 < 1e-3, "a piece reaches into the bore"
+
+
+def test_a_mesh_piece_is_shrunk_by_the_margin_the_urdf_loader_adds(tmp_path) -> None:
+    """A convex hull loaded from a URDF is inflated by the loader's own margin, which
+    changeDynamics does not change: written shrunk by it, its faces lie where the model's do."""
+    from highlap_mde.sim.shapes import URDF_MESH_MARGIN, shrunk_hull
+
+    cube = trimesh.creation.box(extents=(0.02, 0.02, 0.01))
+    cube.apply_translation((0.0, 0.0, 0.005))
+    # a part of several pieces is a compound: the margin set on it does not reach the hulls in it
+    beside = '<collision><origin xyz="0.1 0 0"/><geometry><box size="0.01 0.01 0.01"/></geometry></collision>'
+
+    def top(vertices: np.ndarray) -> float:
+        hull = trimesh.Trimesh(vertices, process=True).convex_hull
+        obj = tmp_path / f"p{len(list(tmp_path.iterdir()))}.obj"
+        hull.export(obj)
+        urdf = obj.with_suffix(".urdf")
+        urdf.write_text(f'<robot name="p"><link name="p"><inertial><mass value="0"/><inertia ixx="0" ixy="0" '
+                        f'ixz="0" iyy="0" iyz="0" izz="0"/></inertial><collision><geometry><mesh filename="{obj}"/>'
+                        f'</geometry></collision>{beside}</link></robot>', encoding="utf-8")
+        client = pybullet.connect(pybullet.DIRECT)
+        try:
+            body = pybullet.loadURDF(str(urdf), useFixedBase=True, physicsClientId=client)
+            pybullet.changeDynamics(body, -1, collisionMargin=1e-4, physicsClientId=client)
+            return float(pybullet.rayTest([0.003, 0.002, 0.05], [0.003, 0.002, -0.05], physicsClientId=client)[0][3][2])
+        finally:
+            pybullet.disconnect(client)
+
+    assert top(cube.vertices) == pytest.approx(0.01 + URDF_MESH_MARGIN, abs=5e-5)  # what the loader does
+    assert top(shrunk_hull(cube.vertices, URDF_MESH_MARGIN)) == pytest.approx(0.01, abs=5e-5)
+    thin = trimesh.creation.box(extents=(0.02, 0.02, 0.001)).vertices
+    kept = shrunk_hull(thin, URDF_MESH_MARGIN)
+    assert np.ptp(kept[:, 2]) == pytest.approx(0.001 - 2 * 0.45 * 0.0005)  # at most 45 % of its inradius: kept

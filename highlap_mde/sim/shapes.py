@@ -36,7 +36,15 @@ from highlap_mde.geometry.convex import convex_pieces
 from highlap_mde.geometry.csg import component_mesh
 from highlap_mde.model.frames import rot_to_quat, to_matrix
 
-__all__ = ["Piece", "MassProperties", "sim_pieces", "mass_properties", "ring_tiles", "hole_tiles_extra_mm"]
+__all__ = ["Piece", "MassProperties", "sim_pieces", "mass_properties", "ring_tiles", "hole_tiles_extra_mm",
+           "URDF_MESH_MARGIN", "shrunk_hull"]
+
+#: The collision margin (m) pybullet's URDF loader gives every convex hull of a mesh; in a
+#: link of several collision pieces (a compound) ``changeDynamics(collisionMargin=...)`` does
+#: not reach it (measured: a 10 mm mesh box beside a box piece reports its top at 11 mm before
+#: and after setting 0.1 mm; alone it takes the 0.1 mm). Mesh pieces are written shrunk by the
+#: margin that will inflate them (:func:`shrunk_hull`).
+URDF_MESH_MARGIN = 0.001
 
 
 @dataclass(frozen=True)
@@ -84,6 +92,8 @@ def hole_tiles_extra_mm(radius: float, n: int) -> float:
 
 
 def _solid_matrix(solid: Any) -> np.ndarray:
+    if isinstance(solid, _Placed):
+        return solid.T
     return to_matrix(solid.frame) if solid.frame is not None else np.eye(4)
 
 
@@ -103,6 +113,30 @@ def sim_pieces(component: Any, tiles: int = 16) -> list[Piece]:
     return pieces
 
 
+def shrunk_hull(vertices: np.ndarray, by: float) -> np.ndarray:
+    """The vertices of the convex hull of ``vertices`` with every face moved ``by`` metres
+    inward along its normal (what Bullet's ``btConvexHullComputer`` calls shrinking):
+    the hull inflated by a collision margin ``by`` then has the original faces, its
+    convex edges rounded. A piece thinner than that shrinks by at most 45 % of its
+    inradius, so it never vanishes."""
+    from scipy.optimize import linprog
+    from scipy.spatial import ConvexHull, HalfspaceIntersection
+
+    hull = ConvexHull(np.asarray(vertices, float))
+    eq = hull.equations  # n . x + d <= 0 inside, |n| = 1
+    # the Chebyshev centre: the deepest interior point and its depth (the inradius)
+    res = linprog(np.r_[np.zeros(3), -1.0], A_ub=np.c_[eq[:, :3], np.ones(len(eq))], b_ub=-eq[:, 3],
+                  bounds=[(None, None)] * 3 + [(0.0, None)], method="highs")
+    if not res.success or res.x[3] <= 0.0:
+        return np.asarray(vertices, float)
+    centre, inradius = res.x[:3], float(res.x[3])
+    shift = min(by, 0.45 * inradius)
+    moved = eq.copy()
+    moved[:, 3] += shift
+    points = HalfspaceIntersection(moved, centre).intersections
+    return np.asarray(ConvexHull(points).points[ConvexHull(points).vertices], float)
+
+
 def _pieces(solid: Any, parent: np.ndarray, tiles: int) -> list[Piece] | None:
     M = parent @ _solid_matrix(solid)
     kind = _kind(solid)
@@ -119,8 +153,140 @@ def _pieces(solid: Any, parent: np.ndarray, tiles: int) -> list[Piece] | None:
             out.extend(sub)
         return out
     if kind == "Difference":
-        return _plate(solid, M, tiles)
+        plate = _plate(solid, M, tiles)
+        return plate if plate is not None else _cut_union(solid, M, tiles)
     return None
+
+
+@dataclass
+class _Cut:
+    """A Difference of one positive operand and the cylinders that cut it (the shape
+    :func:`_plate` reads: ``operands``, ``frame``, ``eClass.name``)."""
+
+    operands: list[Any]
+    frame: Any = None
+
+    class eClass:  # noqa: N801 - mirrors the metamodel's reflective name
+        name = "Difference"
+
+
+def _flat_union(solid: Any) -> list[Any]:
+    """The boxes and cylinders of ``solid`` (itself or its nested Union operands), each
+    with its frame made relative to ``solid``'s parent; [] if any other kind is in it."""
+    if _kind(solid) in ("Box", "Cylinder"):
+        return [(solid, _solid_matrix(solid))]
+    if _kind(solid) != "Union":
+        return []
+    out: list[tuple[Any, np.ndarray]] = []
+    U = _solid_matrix(solid)
+    for op in solid.operands:
+        sub = _flat_union(op)
+        if not sub:
+            return []
+        out.extend((leaf, U @ T) for leaf, T in sub)
+    return out
+
+
+def _extent(kind: str, solid: Any, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The axis-aligned bounds of a box or cylinder placed by ``T``."""
+    half = (np.array([solid.sx, solid.sy, solid.sz]) / 2 if kind == "Box"
+            else np.array([solid.radius, solid.radius, solid.length / 2]))
+    corners = np.array([[x, y, z, 1.0] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * np.r_[half, 1.0]
+    pts = (T @ corners.T)[:3].T
+    return pts.min(axis=0), pts.max(axis=0)
+
+
+def _cut_union(solid: Any, M: np.ndarray, tiles: int) -> list[Piece] | None:
+    """A Union of boxes and cylinders minus cylinders (a housing with a bored boss), cut
+    operand by operand: a box with the cylinders through it is a plate (:func:`_plate`),
+    a cylinder with coaxial ones is an annulus of box tiles (:func:`_annulus`), an operand
+    no cylinder reaches is its own piece; None when a cylinder cuts an operand otherwise."""
+    ops = list(solid.operands)
+    cutters = ops[1:]
+    if not ops or any(_kind(c) != "Cylinder" for c in cutters):
+        return None
+    leaves = _flat_union(ops[0])
+    if not leaves:
+        return None
+    cuts = [(c, _solid_matrix(c)) for c in cutters]
+    out: list[Piece] = []
+    for leaf, T in leaves:
+        lo, hi = _extent(_kind(leaf), leaf, T)
+        hitting = []
+        for c, C in cuts:
+            clo, chi = _extent("Cylinder", c, C)
+            if np.all(clo < hi - 1e-12) and np.all(chi > lo + 1e-12):
+                hitting.append((c, C))
+        if not hitting:
+            out.extend(_pieces(_Placed(leaf, T), M, tiles) or [])
+            continue
+        if _kind(leaf) == "Box":
+            # the plate in the leaf's frame: the cylinders' frames relative to it
+            Tinv = np.linalg.inv(T)
+            shim = _Cut([_Placed(leaf, np.eye(4))] + [_Placed(c, Tinv @ C) for c, C in hitting])
+            sub = _plate(shim, M @ T, tiles)
+        else:
+            sub = _annulus(leaf, T, hitting, M, tiles)
+        if sub is None:
+            return None
+        out.extend(sub)
+    return out
+
+
+class _Placed:
+    """A box or cylinder of the model at another frame (``frame`` a 4x4 matrix)."""
+
+    def __init__(self, solid: Any, T: np.ndarray) -> None:
+        self.solid = solid
+        self.T = T
+        self.eClass = solid.eClass
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.solid, name)
+
+
+def _annulus(cyl: Any, T: np.ndarray, cutters: list[tuple[Any, np.ndarray]], M: np.ndarray,
+             tiles: int) -> list[Piece] | None:
+    """A cylinder minus coaxial cylinders, per layer along its axis: a full cylinder where
+    nothing cuts it, else N boxes whose inner faces touch the hole's circle (the regular
+    N-gon circumscribed about it, as in a plate's ring) and whose outer corners lie on the
+    cylinder's circle (the inscribed N-gon); None when a cutter is not coaxial or not narrower."""
+    Tinv = np.linalg.inv(T)
+    half = cyl.length / 2
+    holes: list[tuple[float, float, float]] = []
+    for c, C in cutters:
+        L = Tinv @ C
+        if abs(abs(L[2, 2]) - 1.0) > 1e-9 or np.hypot(L[0, 3], L[1, 3]) > 1e-9 or c.radius >= cyl.radius:
+            return None
+        lo, hi = max(L[2, 3] - c.length / 2, -half), min(L[2, 3] + c.length / 2, half)
+        if hi > lo:
+            holes.append((float(lo), float(hi), float(c.radius)))
+    cuts = sorted({-half, half, *[h[0] for h in holes], *[h[1] for h in holes]})
+    out: list[Piece] = []
+    R = cyl.radius
+    step = 2.0 * math.pi / tiles
+    for w0, w1 in zip(cuts, cuts[1:], strict=False):
+        if w1 - w0 <= 1e-12:
+            continue
+        mid, sw = (w0 + w1) / 2, (w1 - w0) / 2
+        radius = max((h[2] for h in holes if h[0] <= mid <= h[1]), default=None)
+        L = np.eye(4)
+        L[2, 3] = mid
+        if radius is None:
+            out.append(Piece("cylinder", (R, 2 * sw), M @ T @ L))
+            continue
+        outer = R * math.cos(step / 2)
+        if outer <= radius:
+            return None
+        for i in range(tiles):
+            theta = i * step
+            B = np.eye(4)
+            ca, sa = math.cos(theta), math.sin(theta)
+            B[:3, :3] = [[ca, -sa, 0.0], [sa, ca, 0.0], [0.0, 0.0, 1.0]]
+            centre = (radius + outer) / 2
+            B[:3, 3] = (centre * ca, centre * sa, mid)
+            out.append(Piece("box", ((outer - radius) / 2, R * math.sin(step / 2), sw), M @ T @ B))
+    return out
 
 
 @dataclass

@@ -31,6 +31,7 @@ import numpy as np
 import pybullet
 import pybullet_data
 from pybullet_utils.bullet_client import BulletClient
+from scipy.spatial import ConvexHull
 
 from highlap_mde.geometry.csg import component_mesh
 from highlap_mde.model.frames import quat_to_rot, rot_to_quat, to_matrix
@@ -39,7 +40,7 @@ from highlap_mde.runtime.pose import Frame
 from highlap_mde.runtime.program import TaskSpec
 from highlap_mde.runtime.robot import Readings
 from highlap_mde.sim.config import load_config
-from highlap_mde.sim.shapes import mass_properties, sim_pieces
+from highlap_mde.sim.shapes import URDF_MESH_MARGIN, mass_properties, shrunk_hull, sim_pieces
 from highlap_mde.sim.symmetry import symmetric_axis, untwisted
 from highlap_mde.sim.thread import Nut, threaded_pieces, threads
 from highlap_mde.sim.tools import DriverSpec, ScrewDriver, ToolChange
@@ -284,8 +285,12 @@ class Workcell:
             for k, piece in enumerate(pieces):
                 if piece.kind == "mesh" and piece.vertices is not None and piece.faces is not None:
                     fn = self._dir / f"{comp.name}_{k}.obj"
-                    lines = [f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in piece.vertices]
-                    lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in piece.faces]
+                    # in a compound (several pieces) the loader's own margin (URDF_MESH_MARGIN) stays on
+                    # each hull, a lone hull takes the configured one: shrink it by what inflates it
+                    verts = shrunk_hull(piece.vertices, URDF_MESH_MARGIN if len(pieces) > 1 else self.margin)
+                    faces = ConvexHull(verts).simplices
+                    lines = [f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in verts]
+                    lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in _outward(verts, faces)]
                     fn.write_text("\n".join(lines) + "\n", encoding="utf-8")
                     meshes.append(str(fn))
             urdf = self._dir / f"{comp.name}.urdf"
@@ -1119,6 +1124,17 @@ class Workcell:
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """a × b of two 3-vectors (numpy's cross costs ten times as much for one pair)."""
     return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
+def _outward(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """``faces`` of a convex hull wound counter-clockwise seen from outside."""
+    centre = vertices.mean(axis=0)
+    out = faces.copy()
+    for i, (a, b, c) in enumerate(faces):
+        n = np.cross(vertices[b] - vertices[a], vertices[c] - vertices[a])
+        if float(n @ (vertices[a] - centre)) < 0.0:
+            out[i] = (a, c, b)
+    return out
 
 
 def _axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
