@@ -189,9 +189,21 @@ def test_the_assembled_product_settles_and_stays() -> None:
         _checked(c)
 
 
-def test_parts_that_are_not_primitive_csg_load_as_convex_hulls() -> None:
-    """The motor example's parts fall back to the exact convex decomposition: every hull loads."""
+def test_parts_that_are_not_primitive_csg_load_as_convex_hulls(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Parts whose CSG the simulator cannot cut into primitives fall back to the exact convex
+    decomposition: with every motor part forced onto that path, every hull loads (written
+    shrunk by the margin that inflates it, with its faces)."""
     from pathlib import Path
+
+    from highlap_mde.geometry.convex import convex_pieces
+    from highlap_mde.sim import workcell as workcell_module
+    from highlap_mde.sim.shapes import Piece
+
+    def hulls(component: object, tiles: int = 16) -> list[Piece]:
+        return [Piece("mesh", (), np.eye(4), np.asarray(m.vertices, float), np.asarray(m.faces, int))
+                for m in convex_pieces(component, world=False)]
+
+    monkeypatch.setattr(workcell_module, "sim_pieces", hulls)
 
     generated = Path(__file__).resolve().parents[1] / "generated"
     sys.path.insert(0, str(generated))
