@@ -367,3 +367,22 @@ def test_a_parameter_the_binding_needs_is_required(tmp_path):
     with pytest.raises(TransformError, match="no parameter approach_offset") as info:
         decomposed("put_down", tmp_path / "run", library=library)
     assert info.value.file.endswith("skill_library.xmi")
+
+
+def test_the_jaws_close_across_a_side_where_they_meet_nothing_of_the_product() -> None:
+    """The motor's gear is round: both sides are equally narrow, and across world x (the
+    first) one jaw would land on the crank's eccentric pin at x 22-38 mm when the gear is
+    seated; the grasp closes across y instead. Without obstacles the first side is kept."""
+    from highlap_mde._resources import data_dir
+
+    motor = ModelSet().load(data_dir("examples") / "motor" / "motor.assembly.xmi", expected="assembly.Assembly")
+    comps = {c.name: c for c in motor.components}
+    tool = next(iter(motor.tools))
+    up = np.array([0.0, 0.0, 1.0])
+    from highlap_mde.transform.decompose import grasp_pose
+
+    free = grasp_pose(comps["gear"], up, tool, 0.01)
+    held = grasp_pose(comps["gear"], up, tool, 0.01, obstacles=[comps["crank"]])
+    assert abs(free[:3, 1] @ np.array([1.0, 0.0, 0.0])) == pytest.approx(1.0)
+    assert abs(held[:3, 1] @ np.array([0.0, 1.0, 0.0])) == pytest.approx(1.0)
+    assert np.allclose(held[:3, 3], free[:3, 3]) and held[:3, 2] @ -up == pytest.approx(1.0)

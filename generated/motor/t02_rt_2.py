@@ -42,15 +42,13 @@ NAME = "RT_2"
 TYPE = "PegInHole"
 
 FRAMES = {
-    "approach_grasp": Frame(x=-0.18, y=-0.18, z=0.054, qw=0.0, qx=0.707106781, qy=0.707106781),
-    "grasp": Frame(x=-0.18, y=-0.18, z=0.004, qw=0.0, qx=0.707106781, qy=0.707106781),
-    "init": Frame(x=-0.18, y=-0.18, z=0.104, qw=0.0, qx=0.707106781, qy=0.707106781),
-    "approach_hole": Frame(
-        x=0.000694463, z=0.109939254, qw=0.06161682, qx=-0.704417041, qy=-0.704417041, qz=0.06161682
-    ),
-    "hole": Frame(z=0.06, qw=0.0, qx=0.707106781, qy=0.707106781),
-    "assembly": Frame(z=0.032, qw=0.0, qx=0.707106781, qy=0.707106781),
-    "depart_assembly": Frame(z=0.082, qw=0.0, qx=0.707106781, qy=0.707106781),
+    "approach_grasp": Frame(x=-0.18, y=-0.18, z=0.054, qw=0.0, qy=1.0),
+    "grasp": Frame(x=-0.18, y=-0.18, z=0.004, qw=0.0, qy=1.0),
+    "init": Frame(x=-0.18, y=-0.18, z=0.104, qw=0.0, qy=1.0),
+    "approach_hole": Frame(y=0.000694463, z=0.109939254, qw=0.0, qy=0.996196133, qz=-0.087139343),
+    "hole": Frame(z=0.06, qw=0.0, qy=1.0),
+    "assembly": Frame(z=0.032, qw=0.0, qy=1.0),
+    "depart_assembly": Frame(z=0.082, qw=0.0, qy=1.0),
 }
 # frames the task binds to the pose of an earlier frame
 FRAMES["depart_grasp"] = FRAMES["approach_grasp"]

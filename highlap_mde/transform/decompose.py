@@ -32,7 +32,7 @@ import json
 import math
 import re
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -94,11 +94,14 @@ def _depart(task: Any) -> np.ndarray:
 
 
 def grasp_pose(component: Any, d: np.ndarray, tool: Any, depth: float,
-               diagnostics: list[Diagnostic] | None = None) -> np.ndarray:
+               diagnostics: list[Diagnostic] | None = None, obstacles: Sequence[Any] = ()) -> np.ndarray:
     """The grasp TCP pose (world, the part in its assembled pose): on the line through
     the centre of the part's extent along ``d``, ``depth`` below its top (at most half
     its height; 0 for a screw driver, whose bit meets the top), z = -d, the jaws
-    closing (TCP y) across the narrowest extent of the part normal to ``d``."""
+    closing (TCP y) across the narrowest extent of the part normal to ``d`` whose jaws,
+    with the part assembled, meet none of the primitives of ``obstacles`` (the passive
+    components: the motor's gear is held across its pin-free side); the narrowest when
+    every side is blocked."""
     pts = world_points(component)
     B = frames.world_matrix(component)
     if len(pts) == 0:
@@ -110,14 +113,22 @@ def grasp_pose(component: Any, d: np.ndarray, tool: Any, depth: float,
         depth = 0.0
     depth = min(depth, (top - bottom) / 2.0)
     position = centre - (centre @ d) * d + (top - depth) * d
-    best: tuple[float, np.ndarray] | None = None
+    candidates: list[tuple[float, int, np.ndarray]] = []
     for i in range(3):
         axis = B[:3, i]
         if abs(axis @ d) > 0.7:
             continue
-        width = float(np.ptp(pts @ axis))
-        if best is None or width < best[0] - 1e-12:
-            best = (width, axis)
+        candidates.append((round(float(np.ptp(pts @ axis)), 12), i, axis))
+    candidates.sort(key=lambda c: (c[0], c[1]))
+    best: tuple[float, np.ndarray] | None = (candidates[0][0], candidates[0][2]) if candidates else None
+    jaw_tool = tool is not None and tool.kind is not None and tool.kind.name != "screw_driver"
+    if jaw_tool and obstacles and len(candidates) > 1:
+        for width, _i, axis in candidates:
+            if width > float(tool.maxOpening) + 1e-9:
+                break
+            if _jaws_clear(position, d, axis, width, pts, tool, obstacles):
+                best = (width, axis)
+                break
     y = orthonormal_to(d, best[1] if best is not None else None)
     z = -d
     x = np.cross(y, z)
@@ -132,11 +143,37 @@ def grasp_pose(component: Any, d: np.ndarray, tool: Any, depth: float,
     return M
 
 
+def _jaws_clear(position: np.ndarray, d: np.ndarray, axis: np.ndarray, width: float, pts: np.ndarray, tool: Any,
+                obstacles: Sequence[Any]) -> bool:
+    """Whether the two jaws of ``tool`` closing along ``axis`` on a part ``width`` wide,
+    its TCP at ``position`` (z = -d), stay clear of every primitive's bounding box of
+    ``obstacles`` (world): each jaw ``jawThickness`` thick beyond the part's side,
+    ``jawWidth`` wide, ``jawLength`` long from the TCP back toward the flange."""
+    y = axis / float(np.linalg.norm(axis))
+    x = np.cross(y, -d)
+    along = float(np.mean(pts @ y))
+    thick = float(getattr(tool, "jawThickness", 0.008) or 0.008)
+    half_w = float(getattr(tool, "jawWidth", 0.02) or 0.02) / 2.0
+    length = float(getattr(tool, "jawLength", 0.05) or 0.05)
+    base = float(position @ d)
+    for other in obstacles:
+        corners = world_points(other)
+        for box in corners.reshape(-1, 8, 3) if len(corners) % 8 == 0 else [corners]:
+            bx, by, bz = box @ x - float(position @ x), box @ y - along, box @ d - base
+            if bx.max() <= -half_w or bx.min() >= half_w or bz.max() <= 0.0 or bz.min() >= length:
+                continue
+            for side in (1.0, -1.0):
+                lo, hi = sorted((side * width / 2.0, side * (width / 2.0 + thick)))
+                if by.max() > lo and by.min() < hi:
+                    return False
+    return True
+
+
 def _common(task: Any, params: dict[str, float], binding: Binding,
             diagnostics: list[Diagnostic] | None) -> tuple[np.ndarray, np.ndarray]:
     """Grasp frames; returns (d, G) with G the grasp TCP pose."""
     d = _depart(task)
-    G = grasp_pose(task.active[0], d, task.tool, params["grasp_depth"], diagnostics)
+    G = grasp_pose(task.active[0], d, task.tool, params["grasp_depth"], diagnostics, obstacles=list(task.passive))
     off = params["approach_offset"]
     binding.frames["approach_grasp"] = _translate(G, off * d)
     binding.frames["grasp"] = G
