@@ -106,8 +106,10 @@ def test_supply_slots_do_not_overlap_and_lie_in_the_workcell(name):
 def test_two_parts_get_different_slots(tmp_path):
     graph, program = _decomposed("two_pegs", tmp_path)
     assembly = graph.assembly
-    # the fixed base has no slot; make it movable and both parts are laid out apart
+    # the fixed base has no slot; make it movable, drop the plate's own supply pose (the model names
+    # one inside the arm's reach for the workcell) and both parts are laid out apart
     assembly.components[0].fixed = False
+    assembly.components[1].supply = None
     boxes = _boxes(assembly)
     (lo_a, hi_a), (lo_b, hi_b) = boxes.values()
     assert hi_a[0] + WORKCELL["supply"]["spacing"] <= lo_b[0] + 1e-9 or hi_a[1] <= lo_b[1] or hi_b[1] <= lo_a[1]
