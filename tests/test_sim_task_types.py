@@ -86,6 +86,7 @@ def _assert_assembled(doc: dict[str, Any], task_type: str) -> None:
 
 @pytest.mark.parametrize("name, task_type", [
     ("put_down", "PutDown"),
+    ("corner", "Alignment"),
     ("two_pegs", "PegInHoleN"),
 ])
 def test_each_task_type_assembles_its_small_product(name: str, task_type: str, tmp_path: Path,
