@@ -7,10 +7,18 @@ cost of bare ``stepSimulation`` with the same bodies, and profiles where the tim
 * ``real_time_factor`` — simulated seconds / wall seconds of the program run;
 * ``control_step_ms`` — wall time per control step of the run (executor, controller,
   backend control law and physics);
-* ``bare_step_ms`` — wall time of the ``control_substeps`` bare ``stepSimulation`` calls
-  one control step makes, in the final scene (every body present, the product assembled);
-* ``executor_overhead_pct`` — (control_step_ms − bare_step_ms) / bare_step_ms × 100: what
-  the executor, the generated controller and the backend's control and sensing add;
+* ``physics_step_ms`` — wall time of the ``control_substeps`` ``stepSimulation`` calls per
+  control step, timed around those calls during the run (the same bodies in the same states);
+* ``executor_overhead_pct`` — (control_step_ms − physics_step_ms) / physics_step_ms × 100:
+  what the executor, the generated controller and the backend's control and sensing add to
+  the physics they drive;
+* ``bare_step_ms`` and ``final_scene_overhead_pct`` — the same against bare
+  ``stepSimulation`` timed after the run in the final scene (the figure of the first
+  version of this bench: the final scene may be cheaper or dearer than the run's scenes);
+* ``old_vs_new`` — in that final scene, the two costs this backend cut, timed both ways:
+  bare steps with the table awake (before) and asleep (now), and the deepest-contact
+  sample of every 5th control step over all contact points (before) and over the moving
+  bodies' contacts (now), per control step;
 * ``profile`` — the functions with the largest own time (cProfile) in a second, profiled
   run of one task (``--profile-task``, default 2), in seconds; the profiler slows that run,
   so its figures are shares, not speeds.
@@ -42,6 +50,38 @@ def _profile_rows(profile: cProfile.Profile, count: int = 15) -> list[dict[str, 
                      "own_s": round(own, 3), "cumulative_s": round(cumulative, 3)})
     rows.sort(key=lambda r: -r["own_s"])
     return rows[:count]
+
+
+def _bare(p: Any, steps: int) -> float:
+    """Wall time (ms) of one bare stepSimulation, the mean of ``steps``."""
+    started = time.perf_counter()
+    for _ in range(steps):
+        p.stepSimulation()
+    return (time.perf_counter() - started) / steps * 1000.0
+
+
+def _old_vs_new(cell: Any, steps: int) -> dict[str, float]:
+    """The final scene's cost per control step, the way the first version of the backend
+    paid it and the way it pays it now (ms)."""
+    import pybullet
+
+    p = cell.p
+    asleep = _bare(p, steps) * cell.substeps
+    p.changeDynamics(cell.table, -1, activationState=pybullet.ACTIVATION_STATE_WAKE_UP)
+    awake = _bare(p, steps) * cell.substeps
+    p.changeDynamics(cell.table, -1, activationState=pybullet.ACTIVATION_STATE_SLEEP)
+    n = 50
+    started = time.perf_counter()
+    for _ in range(n):
+        min((c[8] for c in p.getContactPoints()), default=0.0)
+    every_point = (time.perf_counter() - started) / n * 1000.0 / 5
+    started = time.perf_counter()
+    for _ in range(n):
+        cell._deepest_contact()
+    moving = (time.perf_counter() - started) / n * 1000.0 / 5
+    return {"physics_ms_table_awake": round(awake, 4), "physics_ms_table_asleep": round(asleep, 4),
+            "deepest_contact_ms_all_points": round(every_point, 4),
+            "deepest_contact_ms_moving_bodies": round(moving, 4)}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -78,11 +118,11 @@ def main(argv: list[str] | None = None) -> int:
         steps = sum(p["steps"] for t in doc["tasks"] for p in t["primitives"])
         control_ms = doc["wall_seconds"] / max(steps, 1) * 1000.0
         p = cell.p
-        started = time.perf_counter()
-        for _ in range(args.bare_steps):
-            p.stepSimulation()
-        bare_ms = (time.perf_counter() - started) / args.bare_steps * 1000.0 * cell.substeps
+        stats = cell.statistics()
+        physics_ms = stats["physics_time"] / max(stats["wall_time"], 1e-9) * control_ms
+        bare_ms = _bare(p, args.bare_steps) * cell.substeps
         contacts = len(p.getContactPoints())
+        old_vs_new = _old_vs_new(cell, args.bare_steps)
     finally:
         close = getattr(robot, "close", None)
         if callable(close):
@@ -92,8 +132,11 @@ def main(argv: list[str] | None = None) -> int:
         "tasks_ok": sum(1 for t in doc["tasks"] if t["ok"]), "tasks": len(program.tasks) if args.task is None else 1,
         "sim_seconds": doc["sim_seconds"], "wall_seconds": doc["wall_seconds"],
         "real_time_factor": doc["real_time_factor"], "control_steps": steps,
-        "control_step_ms": round(control_ms, 4), "bare_step_ms": round(bare_ms, 4),
-        "executor_overhead_pct": round((control_ms - bare_ms) / bare_ms * 100.0, 1) if bare_ms > 0 else None,
+        "control_step_ms": round(control_ms, 4), "physics_step_ms": round(physics_ms, 4),
+        "executor_overhead_pct": round((control_ms - physics_ms) / physics_ms * 100.0, 1) if physics_ms > 0 else None,
+        "bare_step_ms": round(bare_ms, 4),
+        "final_scene_overhead_pct": round((control_ms - bare_ms) / bare_ms * 100.0, 1) if bare_ms > 0 else None,
+        "old_vs_new": old_vs_new,
         "final_contacts": contacts, "peak_force": doc["peak_force"],
         "worst_position_error_mm": max((q["position_error_mm"] for q in doc["parts"]), default=None),
         "worst_angle_error_deg": max((q["angle_error_deg"] for q in doc["parts"]), default=None),
@@ -106,8 +149,10 @@ def main(argv: list[str] | None = None) -> int:
     else:
         print(f"cranfield: {record['tasks_ok']}/{record['tasks']} tasks ok, sim {record['sim_seconds']:.1f} s in "
               f"{record['wall_seconds']:.1f} s: {record['real_time_factor']:.2f}x real time")
-        print(f"control step {control_ms:.3f} ms, bare stepSimulation x{cell.substeps} {bare_ms:.3f} ms: "
-              f"executor+controller+backend overhead {record['executor_overhead_pct']} %")
+        print(f"control step {control_ms:.3f} ms, its stepSimulation x{cell.substeps} {physics_ms:.3f} ms: "
+              f"executor+controller+backend overhead {record['executor_overhead_pct']} % "
+              f"({record['final_scene_overhead_pct']} % against bare steps in the final scene, {bare_ms:.3f} ms)")
+        print(f"old vs new, final scene: {old_vs_new}")
         for row in record["profile"]:
             print(f"  {row['own_s']:8.3f} s own {row['cumulative_s']:8.3f} s cum {row['calls']:9d}  {row['function']}")
     return 0 if doc["ok"] else 1

@@ -42,12 +42,12 @@ def measure(log: Any) -> dict[str, Any]:
     by_part = {t.active[0]: t for t in truth.supply_tasks(tasks)}
     config = load_config()
     deepest: list[float] = []
-    rtf: list[tuple[float, float]] = []  # (sim s, wall s) of every run with the arm
+    rtf: list[tuple[float, float, float]] = []  # (sim s, wall s, stepSimulation s) of every run with the arm
 
     def done(cell: Workcell) -> None:
         s = cell.statistics()
         deepest.append(s["deepest_contact"])
-        rtf.append((s["sim_time"], s["wall_time"]))
+        rtf.append((s["sim_time"], s["wall_time"], s["physics_time"]))
         cell.close()
 
     out: dict[str, Any] = {"clearance_mm": 0.3}
@@ -110,12 +110,17 @@ def measure(log: Any) -> dict[str, Any]:
     out["rest_drift_mm"] = rest["rest_drift_mm"]
     out["rest_assembled_error_mm"] = rest["assembled_error_mm"]
     out["rest_real_time_factor"] = rest["real_time_factor"]
+    out["rest_physics_real_time_factor"] = rtf[-1][0] / rtf[-1][2] if rtf[-1][2] > 0 else None
     out["rest_contacts"] = rest["contacts"]
     out["pieces_per_part"] = rest["pieces"]
     out["pieces_total"] = sum(rest["pieces"].values())
     out["worst_penetration_mm"] = -min(deepest) * 1000.0
-    sim, wall = sum(s for s, _ in rtf), sum(w for _, w in rtf)
+    sim, wall, physics = (sum(r[i] for r in rtf) for i in range(3))
     out["real_time_factor"] = sim / wall
+    # the same runs' stepSimulation calls alone, and the share of the step the controller and sensing
+    # add: on a machine shared with other jobs the factors move with the load, the share much less
+    out["physics_real_time_factor"] = sim / physics if physics > 0 else None
+    out["control_overhead_pct"] = (wall - physics) / physics * 100.0 if physics > 0 else None
     out["exact_decomposition_real_time_factor"] = 0.035  # DESIGN 7, measured before this backend
     out["settings"] = {k: config["physics"][k] for k in ("time_step", "control_substeps", "solver_iterations",
                                                           "collision_margin", "hole_tiles", "start_gap")}

@@ -58,6 +58,7 @@ __all__ = ["Workcell", "PartState", "PartPose", "supply_poses", "frame_matrix", 
 
 GRAVITY = 9.81
 _RAY_PIECE = 0.004  # m: the light barrier is tested as rays of at most this length
+_HOLDING = 1e-5  # m: a position-controlled axis this close to its target holds it (no force bound)
 
 
 @contextlib.contextmanager
@@ -224,6 +225,8 @@ class Workcell:
         self._wrench_cache: tuple[int, np.ndarray, np.ndarray] | None = None
         self._readings: Readings | None = None
         self.wall = 0.0
+        #: wall time (s) in stepSimulation alone, of the steps counted in ``wall``
+        self.physics_wall = 0.0
         self.running = False
         self.fault = ""
         self.task: TaskSpec | None = None
@@ -269,8 +272,13 @@ class Workcell:
                         f'<material name="wood"><color rgba="0.55 0.45 0.35 1"/></material></visual></link></robot>',
                         encoding="utf-8")
         self.table = self.p.loadURDF(str(urdf), [(x0 + x1) / 2, (y0 + y1) / 2, top], useFixedBase=True)
+        # the table sleeps like the parts on it: Bullet skips the narrow phase of a pair only when
+        # neither body is active, and an active fixed table kept every plate in supply in it
+        # (0.25 ms per physics step for each 92-piece plate, measured)
         self.p.changeDynamics(self.table, -1, collisionMargin=self.margin,
-                              lateralFriction=math.sqrt(float(t.get("friction", 0.5))))
+                              lateralFriction=math.sqrt(float(t.get("friction", 0.5))),
+                              activationState=pybullet.ACTIVATION_STATE_ENABLE_SLEEPING
+                              if self.config["physics"]["sleeping"] else pybullet.ACTIVATION_STATE_DISABLE_SLEEPING)
 
     def _build_parts(self, start_after: int) -> None:
         phys = self.config["physics"]
@@ -444,9 +452,11 @@ class Workcell:
         self._tick += 1
         self._filter = self._raw_wrench()
         if sleeping:
+            # the table and the fixed parts never move: asleep, their pairs with resting parts drop out
+            self.p.changeDynamics(self.table, -1, activationState=pybullet.ACTIVATION_STATE_SLEEP)
             for s in self.states.values():
                 lin, ang = self.p.getBaseVelocity(s.body)
-                if not s.static and np.linalg.norm(lin) < 1e-3 and np.linalg.norm(ang) < 1e-2:
+                if s.static or (np.linalg.norm(lin) < 1e-3 and np.linalg.norm(ang) < 1e-2):
                     self.p.changeDynamics(s.body, -1, activationState=pybullet.ACTIVATION_STATE_SLEEP)
 
     def close(self) -> None:
@@ -531,10 +541,11 @@ class Workcell:
         return len(self.p.getContactPoints())
 
     def statistics(self) -> dict[str, float]:
-        """Simulated time (s), wall time in :meth:`step` (s), the real-time factor, the
-        mean and largest contact counts sampled, and the deepest contact (m, negative)."""
+        """Simulated time (s), wall time in :meth:`step` (s) and in its ``stepSimulation``
+        calls alone (s), the real-time factor, the mean and largest contact counts sampled
+        (once a second), and the deepest contact (m, negative)."""
         samples = self.contact_samples or [self.contact_count()]
-        return {"sim_time": self.time, "wall_time": self.wall,
+        return {"sim_time": self.time, "wall_time": self.wall, "physics_time": self.physics_wall,
                 "real_time_factor": self.time / self.wall if self.wall > 0 else 0.0,
                 "mean_contacts": float(np.mean(samples)), "max_contacts": float(max(samples)),
                 "deepest_contact": self.deepest}
@@ -632,15 +643,20 @@ class Workcell:
             self.fault = reached
             self.motion = _Motion("hold", self.setpoint)
             return
-        self.setpoint = self._start_setpoint()
+        if motion.kind == "hybrid":
+            self.setpoint = self._start_setpoint()
+        elif self.motion.kind == "idle":
+            self.setpoint = self.tcp_frame()
         self.motion = motion
 
     def _start_setpoint(self) -> Frame:
-        """Where a new motion (or a hold) starts: bumpless transfer. In free space from the
+        """Where a HybridMove (or a hold) starts: bumpless transfer. In free space from the
         last set-point (the servo's small tracking error is kept, nothing jumps); in contact
         (|F| above ``control.contact_threshold``) from the measured TCP, so that the preload the
         last motion pressed into the contact (its set-point ran on past the contact while the
-        stop condition was detected) is released instead of being pushed on by the next one."""
+        stop condition was detected) is released instead of being pushed on by the next one.
+        A Move keeps the last set-point: started from the measured TCP it changed the
+        clearance sweep's history (a peg 0.43 mm off went in, bench/sim_truth.py)."""
         if self.motion.kind == "idle":
             return self.tcp_frame()
         force, _ = self.contact_wrench()
@@ -817,9 +833,13 @@ class Workcell:
         if self.change is not None:
             self._tool_change()
         self._control()
+        physics = 0.0
         for _ in range(self.substeps):
+            t0 = time.perf_counter()
             self.p.stepSimulation()
+            physics += time.perf_counter() - t0
             self._sense()
+        self.physics_wall += physics
         self._tick += 1
         self._readings = None
         self.time += self.dt
@@ -830,9 +850,23 @@ class Workcell:
         for nut in self.nuts:
             nut.engage()
         self.wall += time.perf_counter() - started
-        if self.steps % 5 == 0:  # every 20 ms: contact count and the deepest contact
-            points = self.p.getContactPoints()
-            self.contact_samples.append(len(points))
+        if self.steps % 5 == 0:  # every 20 ms: the deepest contact
+            self._deepest_contact()
+        if self.steps % 250 == 1:  # every second: the contact count (all of them: 4-6 ms for 1,500)
+            self.contact_samples.append(self.contact_count())
+
+    def _deepest_contact(self) -> None:
+        """The deepest contact of every moving body (the arm and any part with a velocity):
+        two bodies at rest (asleep, or fixed) cannot deepen their contact, and a moving body
+        reports its contacts with them; one getContactPoints over all ~1,500 resting points
+        cost 4-6 ms, more than the physics step."""
+        bodies = [self.arm]
+        for s in self.states.values():
+            lin, ang = self.p.getBaseVelocity(s.body)
+            if any(lin) or any(ang):
+                bodies.append(s.body)
+        for body in bodies:
+            points = self.p.getContactPoints(bodyA=body)
             if points:
                 self.deepest = min(self.deepest, min(c[8] for c in points))
 
@@ -1098,7 +1132,19 @@ class Workcell:
             if float(np.linalg.norm(force)) > float(ctl.get("contact_threshold", math.inf)):
                 # in contact the position-controlled axes advance no faster than a guarded approach
                 step = min(step, float(ctl["max_force_speed"]) * self.dt)
-            v += e if n <= step else e * (step / n)
+            d = e if n <= step else e * (step / n)
+            # a position-controlled axis on its way to the target pushes with at most position_force_fraction
+            # of the task's force limit: beyond it the set-point backs off by the force law (a peg jammed on
+            # the rim is not pressed by the arm's stiffness until the grip slips or Sf fires)
+            bound = float(ctl.get("position_force_fraction", math.inf)) * self.force_limit
+            for i in pos_axes:
+                if abs(float(err[i])) <= _HOLDING:
+                    continue  # an axis that holds its position stays stiff (the clearance test holds the peg so)
+                sign = 1.0 if d[i] > 0.0 else -1.0
+                excess = applied_f[i] * sign - bound
+                if excess > 0.0:
+                    d[i] = -sign * min(float(ctl["max_force_speed"]), float(ctl["force_gain"]) * excess) * self.dt
+            v += d
         new = sp.translated(tuple(R @ v))
         rot_free = [i for i, a in enumerate(("rx", "ry", "rz")) if a in m.free]
         if rot_free:
