@@ -35,7 +35,8 @@ TABLE_II = [
     ("Transfer depart grasp to approach hole", "Move (approach_hole)", "Ip Ep Ig",
      "S_Ip(gripper) = depart_grasp ∧ S_Ep(peg) = interrupt ∧ S_Ig(gripper) = on",
      "S_Ip(gripper) = approach_hole ∨ S_Ep(peg) = no_peg", "TCP", ""),
-    ("Transfer approach hole to hole (approaching)", "Move (assembly)", "Ip Ep Ig Ef",
+    # row 6 aims guard_overtravel past the seat (assembly_guard): the contact ends it, not the arrival
+    ("Transfer approach hole to hole (approaching)", "Move (assembly_guard)", "Ip Ep Ig Ef",
      "S_Ip(gripper) = approach_hole_tilt ∧ S_Ep(peg) = interrupt ∧ S_Ig(gripper) = on",
      "S_Ep(peg) = no_peg ∨ S_Ef(gripper) ≥ epsilon", "TCP", "tz rx ry"),
     ("Transfer hole to depart hole (departing)", "Move (depart_hole_tilt)", "Ep Ig Ef Ip",

@@ -51,6 +51,7 @@ FRAMES = {
     ),
     "hole": Frame(x=0.07, z=0.042, qw=0.0, qx=0.707106781, qy=0.707106781),
     "assembly": Frame(x=0.07, z=0.034, qw=0.0, qx=0.707106781, qy=0.707106781),
+    "assembly_guard": Frame(x=0.07, z=0.029, qw=0.0, qx=0.707106781, qy=0.707106781),
     "depart_assembly": Frame(x=0.07, z=0.084, qw=0.0, qx=0.707106781, qy=0.707106781),
 }
 # frames the task binds to the pose of an earlier frame
@@ -191,12 +192,13 @@ PRIMITIVES = (
     ),
     # 7. Transfer approach hole to hole (approaching)
     #    Table II row 6 (Move(hole_monitor)): the tilted part moves down toward the hole, monitored by the
-    #    force sensor; the target lies beyond the contact (assembly) so that the contact, not the arrival,
-    #    ends it. Table II prints the free axes as 'tz, ry, ry', read as tz, rx, ry (as in Close gripper).
-    #    Then: inserting when the tip is below the entry, else departing.
+    #    force sensor; the target lies guard_overtravel beyond the seat (assembly_guard) so that the contact,
+    #    not the arrival, ends it, also when the part enters without touching the rim. Table II prints the
+    #    free axes as 'tz, ry, ry', read as tz, rx, ry (as in Close gripper). Then: inserting when the tip is
+    #    below the entry, else departing.
     Primitive(
         "Transfer approach hole to hole (approaching)",
-        Move("assembly", FRAMES["assembly"], speed=0.02),
+        Move("assembly_guard", FRAMES["assembly_guard"], speed=0.02),
         sensors=("Ip", "Ep", "Ig", "Ef"),
         start=all_of(
             Ip("gripper") == frame("approach_hole_tilt"),

@@ -53,6 +53,7 @@ FRAMES = {
     "approach_hole": Frame(y=0.000701027, z=0.097014294, qw=0.0, qy=0.996196133, qz=-0.087139343),
     "hole": Frame(z=0.049, qw=0.0, qy=1.0),
     "assembly": Frame(z=0.042, qw=0.0, qy=1.0),
+    "assembly_guard": Frame(z=0.037, qw=0.0, qy=1.0),
     "depart_assembly": Frame(z=0.092, qw=0.0, qy=1.0),
 }
 # frames the task binds to the pose of an earlier frame
@@ -192,12 +193,13 @@ PRIMITIVES = (
         ),
     ),
     # 7. Transfer approach hole to hole (first contact)
-    #    The tilted part moves down until its leading edge touches (first contact); no spiral search: with n
-    #    pegs the contact force does not tell which peg missed, so a missed first contact is a timeout
-    #    failure.
+    #    The tilted part moves down until its leading edge touches (first contact; the target lies
+    #    guard_overtravel beyond the seat, assembly_guard, so that a part that enters without touching ends on
+    #    the seat); no spiral search: with n pegs the contact force does not tell which peg missed, so a
+    #    missed first contact is a timeout failure.
     Primitive(
         "Transfer approach hole to hole (first contact)",
-        Move("assembly", FRAMES["assembly"], speed=0.02),
+        Move("assembly_guard", FRAMES["assembly_guard"], speed=0.02),
         sensors=("Ip", "Ep", "Ig", "Ef", "St"),
         start=all_of(
             Ip("gripper") == frame("approach_hole_tilt"),

@@ -48,6 +48,7 @@ FRAMES = {
     "approach_hole": Frame(y=0.000694463, z=0.109939254, qw=0.0, qy=0.996196133, qz=-0.087139343),
     "hole": Frame(z=0.06, qw=0.0, qy=1.0),
     "assembly": Frame(z=0.032, qw=0.0, qy=1.0),
+    "assembly_guard": Frame(z=0.027, qw=0.0, qy=1.0),
     "depart_assembly": Frame(z=0.082, qw=0.0, qy=1.0),
 }
 # frames the task binds to the pose of an earlier frame
@@ -188,12 +189,13 @@ PRIMITIVES = (
     ),
     # 7. Transfer approach hole to hole (approaching)
     #    Table II row 6 (Move(hole_monitor)): the tilted part moves down toward the hole, monitored by the
-    #    force sensor; the target lies beyond the contact (assembly) so that the contact, not the arrival,
-    #    ends it. Table II prints the free axes as 'tz, ry, ry', read as tz, rx, ry (as in Close gripper).
-    #    Then: inserting when the tip is below the entry, else departing.
+    #    force sensor; the target lies guard_overtravel beyond the seat (assembly_guard) so that the contact,
+    #    not the arrival, ends it, also when the part enters without touching the rim. Table II prints the
+    #    free axes as 'tz, ry, ry', read as tz, rx, ry (as in Close gripper). Then: inserting when the tip is
+    #    below the entry, else departing.
     Primitive(
         "Transfer approach hole to hole (approaching)",
-        Move("assembly", FRAMES["assembly"], speed=0.02),
+        Move("assembly_guard", FRAMES["assembly_guard"], speed=0.02),
         sensors=("Ip", "Ep", "Ig", "Ef"),
         start=all_of(
             Ip("gripper") == frame("approach_hole_tilt"),

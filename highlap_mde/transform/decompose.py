@@ -238,6 +238,9 @@ def _bind_fits(task: Any, params: dict[str, float], diagnostics: list[Diagnostic
         "depart_hole_tilt": approach.copy(),
         "hole": hole,
         "assembly": G.copy(),
+        # the approach's target: guard_overtravel past the seat, so that a part that enters without
+        # touching the rim still ends its approach on the seat's contact force, not at rest above it
+        "assembly_guard": _translate(G, -params["guard_overtravel"] * d),
         "depart_assembly": _translate(G, params["depart_offset"] * d),
     })
     binding.tip = np.eye(4)
