@@ -643,20 +643,17 @@ class Workcell:
             self.fault = reached
             self.motion = _Motion("hold", self.setpoint)
             return
-        if motion.kind == "hybrid":
-            self.setpoint = self._start_setpoint()
-        elif self.motion.kind == "idle":
-            self.setpoint = self.tcp_frame()
+        self.setpoint = self._start_setpoint()
         self.motion = motion
 
     def _start_setpoint(self) -> Frame:
-        """Where a HybridMove (or a hold) starts: bumpless transfer. In free space from the
+        """Where a motion (or a hold) starts: bumpless transfer. In free space from the
         last set-point (the servo's small tracking error is kept, nothing jumps); in contact
         (|F| above ``control.contact_threshold``) from the measured TCP, so that the preload the
         last motion pressed into the contact (its set-point ran on past the contact while the
-        stop condition was detected) is released instead of being pushed on by the next one.
-        A Move keeps the last set-point: started from the measured TCP it changed the
-        clearance sweep's history (a peg 0.43 mm off went in, bench/sim_truth.py)."""
+        stop condition was detected) is released instead of being pushed on by the next one
+        (the Alignment's guarded moves need it for Moves too; the clearance sweep of
+        bench/sim_truth.py lets more offsets in with it, docs/simulation.md)."""
         if self.motion.kind == "idle":
             return self.tcp_frame()
         force, _ = self.contact_wrench()
