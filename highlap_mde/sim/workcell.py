@@ -58,6 +58,7 @@ __all__ = ["Workcell", "PartState", "PartPose", "supply_poses", "frame_matrix", 
 
 GRAVITY = 9.81
 _RAY_PIECE = 0.004  # m: the light barrier is tested as rays of at most this length
+_BEAM_RECESS = 0.002  # m: how far behind each pad's face the beam starts and ends (at most half the jaw)
 _HOLDING = 1e-5  # m: a position-controlled axis this close to its target holds it (no force bound)
 
 
@@ -936,6 +937,17 @@ class Workcell:
             level = tcp[:3, 3] - z * max(0.0, self.barrier_depth - up)
         a = a + z * float((level - a) @ z)
         b = b + z * float((level - b) @ z)
+        # emitter and receiver sit recessed in the fingers, behind the pads' faces: Bullet's ray
+        # test reports no hit for a ray that starts inside a shape or ends on its surface, so a
+        # beam that began on a pad pressed against the part (or a piece of it lying wholly inside
+        # the part) read clear at random once the jaws had closed; a ray leaving a finger from
+        # inside does not report the finger
+        across = b - a
+        gap = float(np.linalg.norm(across))
+        u = across / gap if gap > 1e-6 else tcp[:3, 1]
+        recess = _BEAM_RECESS * min(1.0, 0.5 * self.tool_spec.jaw_thickness / _BEAM_RECESS)
+        a = a - u * recess
+        b = b + u * recess
         levels = [np.zeros(3)]
         if self._beam:
             levels.append(z * float(grip.get("light_barrier_hysteresis", 0.0)))
