@@ -10,10 +10,10 @@ from highlap_mde.sim import truth
 from highlap_mde.sim.config import SimulationConfigError, load_config
 from highlap_mde.sim.workcell import PartPose, Workcell, supply_poses
 
-#: Whether the generated programs are shown to assemble their products on this workcell.
-#: False until the controllers of the shipped examples succeed on it: until then ``highlap
-#: run`` skips the simulation stage and the generated per-task physics tests skip
-#: (``highlap simulate`` runs a program on the workcell on request).
-ASSEMBLES_PROGRAMS = False
+#: Whether the generated programs are shown to assemble their products on this workcell:
+#: the controllers of the shipped examples succeed on it (tests/test_sim_run.py), so
+#: ``highlap run`` ends with the simulation stage and the generated per-task physics tests
+#: run. Setting it false makes both skip (``highlap simulate`` still runs on request).
+ASSEMBLES_PROGRAMS = True
 
 __all__ = ["ASSEMBLES_PROGRAMS", "Workcell", "PartPose", "supply_poses", "load_config", "SimulationConfigError", "truth"]
