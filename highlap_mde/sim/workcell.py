@@ -937,26 +937,28 @@ class Workcell:
             level = tcp[:3, 3] - z * max(0.0, self.barrier_depth - up)
         a = a + z * float((level - a) @ z)
         b = b + z * float((level - b) @ z)
-        # emitter and receiver sit recessed in the fingers, behind the pads' faces: Bullet's ray
-        # test reports no hit for a ray that starts inside a shape or ends on its surface, so a
-        # beam that began on a pad pressed against the part (or a piece of it lying wholly inside
-        # the part) read clear at random once the jaws had closed; a ray leaving a finger from
-        # inside does not report the finger
+        # the beam is cast twice: between the pads' faces, and from 2 mm behind them inside the
+        # fingers. Bullet's ray test reports no hit for a ray that starts inside a shape or ends
+        # on its surface, so the first alone read clear at random once the jaws had pressed the
+        # pads onto the part (a piece of it lay wholly inside the part); the second alone missed
+        # a part in the open jaws of the Alignment's gripper (its first hit is the finger)
         across = b - a
         gap = float(np.linalg.norm(across))
         u = across / gap if gap > 1e-6 else tcp[:3, 1]
         recess = _BEAM_RECESS * min(1.0, 0.5 * self.tool_spec.jaw_thickness / _BEAM_RECESS)
-        a = a - u * recess
-        b = b + u * recess
+        beams = [(a, b), (a - u * recess, b + u * recess)]
         levels = [np.zeros(3)]
         if self._beam:
             levels.append(z * float(grip.get("light_barrier_hysteresis", 0.0)))
         # each beam as a chain of short rays: Bullet's ray test misses a convex hull now and then
         # when a ray of a few centimetres crosses it (measured with the jaws open)
-        n = max(1, int(math.ceil(float(np.linalg.norm(b - a)) / _RAY_PIECE)))
-        cuts = [a + (b - a) * (k / n) for k in range(n + 1)]
-        starts = [(cuts[k] + h).tolist() for h in levels for k in range(n)]
-        ends = [(cuts[k + 1] + h).tolist() for h in levels for k in range(n)]
+        starts: list[list[float]] = []
+        ends: list[list[float]] = []
+        for a, b in beams:
+            n = max(1, int(math.ceil(float(np.linalg.norm(b - a)) / _RAY_PIECE)))
+            cuts = [a + (b - a) * (k / n) for k in range(n + 1)]
+            starts += [(cuts[k] + h).tolist() for h in levels for k in range(n)]
+            ends += [(cuts[k + 1] + h).tolist() for h in levels for k in range(n)]
         hits = self.p.rayTestBatch(starts, ends)
         self._beam = any(hit[0] not in (-1, self.arm) for hit in hits)
         return self._beam
