@@ -17,7 +17,7 @@ import numpy as np
 
 from highlap_mde.sim.shapes import Piece
 
-__all__ = ["symmetric_axis", "untwisted"]
+__all__ = ["axis_angle_matrix", "symmetric_axis", "untwisted"]
 
 
 def symmetric_axis(pieces: Sequence[Piece]) -> tuple[np.ndarray, np.ndarray] | None:
@@ -35,7 +35,8 @@ def symmetric_axis(pieces: Sequence[Piece]) -> tuple[np.ndarray, np.ndarray] | N
     return point, axis
 
 
-def _rotation(axis: np.ndarray, angle: float) -> np.ndarray:
+def axis_angle_matrix(axis: np.ndarray, angle: float) -> np.ndarray:
+    """The 3x3 rotation by ``angle`` (rad) about the unit vector ``axis`` (Rodrigues)."""
     x, y, z = axis
     c, s = math.cos(angle), math.sin(angle)
     C = 1.0 - c
@@ -55,7 +56,7 @@ def untwisted(pose: np.ndarray, reference: np.ndarray, point: np.ndarray, axis: 
     v = v / (4.0 * w) if w > 1e-9 else _axis_of(R)
     twist = 2.0 * math.atan2(float(v @ axis), w)
     T = np.eye(4)
-    T[:3, :3] = _rotation(axis, -twist)
+    T[:3, :3] = axis_angle_matrix(axis, -twist)
     T[:3, 3] = point - T[:3, :3] @ point
     return pose @ T
 

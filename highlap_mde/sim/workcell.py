@@ -41,7 +41,7 @@ from highlap_mde.runtime.program import TaskSpec
 from highlap_mde.runtime.robot import Readings
 from highlap_mde.sim.config import load_config
 from highlap_mde.sim.shapes import URDF_MESH_MARGIN, mass_properties, shrunk_hull, sim_pieces
-from highlap_mde.sim.symmetry import symmetric_axis, untwisted
+from highlap_mde.sim.symmetry import axis_angle_matrix, symmetric_axis, untwisted
 from highlap_mde.sim.thread import Nut, threaded_pieces, threads
 from highlap_mde.sim.tools import DriverSpec, ScrewDriver, ToolChange
 from highlap_mde.sim.urdf import (
@@ -338,7 +338,7 @@ class Workcell:
             return pose
         out = pose.copy()
         out[:2, 3] += self.rng.uniform(-dx, dx, 2)
-        out[:3, :3] = _axis_angle(np.array([0.0, 0.0, 1.0]), float(self.rng.uniform(-da, da))) @ out[:3, :3]
+        out[:3, :3] = axis_angle_matrix(np.array([0.0, 0.0, 1.0]), float(self.rng.uniform(-da, da))) @ out[:3, :3]
         return out
 
     def _tool_model(self) -> Any:
@@ -784,7 +784,7 @@ class Workcell:
         axis = self.rng.normal(0.0, 1.0, 3)
         angle = self.rng.normal(0.0, float(cam["noise_angle"]))
         if np.linalg.norm(axis) > 0 and angle != 0.0:
-            noisy[:3, :3] = _axis_angle(axis / np.linalg.norm(axis), angle) @ noisy[:3, :3]
+            noisy[:3, :3] = axis_angle_matrix(axis / np.linalg.norm(axis), angle) @ noisy[:3, :3]
         measured = matrix_frame(noisy)
         self.located = self._holding_tcp(name, noisy)
         return measured
@@ -1166,7 +1166,7 @@ class Workcell:
             angle = float(np.linalg.norm(w_world))
             if angle > 0.0:
                 D = np.eye(4)
-                D[:3, :3] = _axis_angle(w_world / angle, min(angle, float(ctl["angular_speed"]) * self.dt))
+                D[:3, :3] = axis_angle_matrix(w_world / angle, min(angle, float(ctl["angular_speed"]) * self.dt))
                 C = np.eye(4)
                 C[:3, 3] = (frame_matrix(new) @ frame_matrix(m.coc))[:3, 3]
                 new = matrix_frame(C @ D @ np.linalg.inv(C) @ frame_matrix(new))
@@ -1192,15 +1192,6 @@ def _outward(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
         if float(n @ (vertices[a] - centre)) < 0.0:
             out[i] = (a, c, b)
     return out
-
-
-def _axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
-    x, y, z = axis
-    c, s = math.cos(angle), math.sin(angle)
-    C = 1.0 - c
-    return np.array([[c + x * x * C, x * y * C - z * s, x * z * C + y * s],
-                     [y * x * C + z * s, c + y * y * C, y * z * C - x * s],
-                     [z * x * C - y * s, z * y * C + x * s, c + z * z * C]])
 
 
 class _Kinematics:
