@@ -14,7 +14,6 @@ part, the assembled product at rest, and the real-time factors. Prints the figur
 from __future__ import annotations
 
 import argparse
-import importlib
 import json
 import sys
 import time
@@ -24,21 +23,14 @@ from typing import Any
 from highlap_mde._resources import data_dir
 from highlap_mde.model.resource import load
 from highlap_mde.sim import Workcell, load_config, truth
+from highlap_mde.simreport import load_program
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _tasks() -> tuple[Any, ...]:
-    sys.path.insert(0, str(ROOT / "generated"))
-    try:
-        return tuple(importlib.import_module("cranfield.controller").TASKS)
-    finally:
-        sys.path.pop(0)
-
-
 def measure(log: Any) -> dict[str, Any]:
     assembly = load(data_dir("examples") / "cranfield" / "cranfield.assembly.xmi")
-    tasks = _tasks()
+    tasks = load_program(ROOT / "generated" / "cranfield").tasks
     by_part = {t.active[0]: t for t in truth.supply_tasks(tasks)}
     config = load_config()
     deepest: list[float] = []

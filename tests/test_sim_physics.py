@@ -7,14 +7,11 @@ printed (``pytest -s``) and the bench ``bench/sim_truth.py`` records them.
 
 from __future__ import annotations
 
-import importlib
-import sys
 from collections.abc import Iterator
-from typing import Any
 
 import numpy as np
 import pytest
-from pybullet_utils.bullet_client import BulletClient
+from sim_support import ResetWatch, program_tasks
 
 from highlap_mde._resources import data_dir
 from highlap_mde.model.resource import load
@@ -34,18 +31,7 @@ ASSEMBLY = load(data_dir("examples") / "cranfield" / "cranfield.assembly.xmi")
 PENETRATION = -1e-4  # m: the deepest contact allowed
 
 
-def _tasks() -> tuple[Any, ...]:
-    from pathlib import Path
-
-    generated = Path(__file__).resolve().parents[1] / "generated"
-    sys.path.insert(0, str(generated))
-    try:
-        return tuple(importlib.import_module("cranfield.controller").TASKS)
-    finally:
-        sys.path.remove(str(generated))
-
-
-TASKS = _tasks()
+TASKS = program_tasks("cranfield")
 BY_PART = {t.active[0]: t for t in truth.supply_tasks(TASKS)}
 
 
@@ -146,28 +132,8 @@ def test_locate_object_sees_a_part_and_not_one_out_of_view() -> None:
         assert c.locate_object("Spacer1") is None
 
 
-class _Watch(BulletClient):  # type: ignore[misc]
-    """A pybullet client that records every reset* call once armed."""
-
-    def __init__(self) -> None:
-        super().__init__(pybullet_mode())
-        self.armed = False
-        self.resets: list[str] = []
-
-    def __getattr__(self, name: str) -> Any:
-        if name.startswith("reset") and self.__dict__.get("armed"):
-            self.resets.append(name)
-        return super().__getattr__(name)
-
-
-def pybullet_mode() -> int:
-    import pybullet
-
-    return int(pybullet.DIRECT)
-
-
 def test_no_part_is_teleported_while_a_task_runs() -> None:
-    client = _Watch()
+    client = ResetWatch()
     cell = Workcell(ASSEMBLY, TASKS, client=client)
     try:
         client.armed = True
@@ -193,7 +159,6 @@ def test_parts_that_are_not_primitive_csg_load_as_convex_hulls(monkeypatch: pyte
     """Parts whose CSG the simulator cannot cut into primitives fall back to the exact convex
     decomposition: with every motor part forced onto that path, every hull loads (written
     shrunk by the margin that inflates it, with its faces)."""
-    from pathlib import Path
 
     from highlap_mde.geometry.convex import convex_pieces
     from highlap_mde.sim import workcell as workcell_module
@@ -205,12 +170,7 @@ def test_parts_that_are_not_primitive_csg_load_as_convex_hulls(monkeypatch: pyte
 
     monkeypatch.setattr(workcell_module, "sim_pieces", hulls)
 
-    generated = Path(__file__).resolve().parents[1] / "generated"
-    sys.path.insert(0, str(generated))
-    try:
-        tasks = tuple(importlib.import_module("motor.controller").TASKS)
-    finally:
-        sys.path.remove(str(generated))
+    tasks = program_tasks("motor")
     motor = load(data_dir("examples") / "motor" / "motor.assembly.xmi")
     with Workcell(motor, tasks) as c:
         for s in c.states.values():

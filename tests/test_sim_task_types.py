@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from pybullet_utils.bullet_client import BulletClient
+from sim_support import ResetWatch
 
 from highlap_mde.cli import main
 from highlap_mde.model.resource import ModelSet
@@ -21,22 +21,6 @@ pytestmark = [pytest.mark.slow]
 
 ROOT = Path(__file__).resolve().parents[1]
 MODELS = ROOT / "tests" / "models" / "tasks"
-
-
-class _Watch(BulletClient):  # type: ignore[misc]
-    """A pybullet client that records every reset* call once armed."""
-
-    def __init__(self) -> None:
-        import pybullet
-
-        super().__init__(pybullet.DIRECT)
-        self.armed = False
-        self.resets: list[str] = []
-
-    def __getattr__(self, name: str) -> Any:
-        if name.startswith("reset") and self.__dict__.get("armed"):
-            self.resets.append(name)
-        return super().__getattr__(name)
 
 
 def _generated(name: str, out: Path, capsys: pytest.CaptureFixture[str]) -> Path:
@@ -56,7 +40,7 @@ def simulated(name: str, out: Path, capsys: pytest.CaptureFixture[str],
 
     program = load_program(_generated(name, out, capsys))
     assembly = ModelSet().load(MODELS / f"{name}.assembly.xmi", expected="assembly.Assembly")
-    client = _Watch()
+    client = ResetWatch()
     cell = Workcell(assembly, program.tasks, client=client)
     try:
         client.armed = True

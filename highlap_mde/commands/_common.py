@@ -12,7 +12,7 @@ from typing import Any
 
 from highlap_mde.errors import Diagnostic
 
-__all__ = ["Outcome", "Log", "UsageError", "Command", "not_built", "NOT_BUILT", "model_name", "output_dir",
+__all__ = ["Outcome", "Log", "UsageError", "Command", "model_name", "output_dir",
            "DEFAULT_OUTPUT", "add_plan_arguments"]
 
 
@@ -69,12 +69,3 @@ def add_plan_arguments(parser: argparse.ArgumentParser, output_help: str) -> Non
 def output_dir(model: str | os.PathLike[str], option: str | None) -> Path:
     """The folder given with -o, else ``./highlap-out/<name>/``."""
     return Path(option) if option else DEFAULT_OUTPUT / model_name(model)
-
-NOT_BUILT = "is not built yet"
-
-
-def not_built(stage: str) -> Outcome:
-    """The outcome of a stage that does not exist yet: exit 1 and a clear message."""
-    message = f"the stage '{stage}' {NOT_BUILT}"
-    return Outcome({"ok": False, "error": message, "diagnostics": [], "built": False},
-                   f"highlap {stage}: {message}", 1)
