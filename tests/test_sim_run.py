@@ -6,6 +6,7 @@ from __future__ import annotations
 import importlib
 import importlib.util
 import json
+import shutil
 from pathlib import Path
 
 import pytest
@@ -44,3 +45,32 @@ def test_highlap_run_assembles_the_product(name: str, tasks: int, tmp_path: Path
     assert (out / f"{name}.gif").stat().st_size > 0
     for task in sim["tasks"]:
         assert (out / task["plot"]).stat().st_size > 0 and (out / task["keyframe"]).stat().st_size > 0
+
+
+def test_run_simulates_the_package_generate_wrote_for_a_renamed_model(tmp_path: Path,
+                                                                       capsys: pytest.CaptureFixture[str]) -> None:
+    """The generated package is named after the product (``put_down``), not after the model
+    file (``my_block``): run simulates the package that generate wrote."""
+    model = tmp_path / "my_block.assembly.xmi"
+    shutil.copyfile(ROOT / "tests" / "models" / "tasks" / "put_down.assembly.xmi", model)
+    code = main(["run", str(model), "-o", str(tmp_path / "out"), "--json"])
+    doc = json.loads(capsys.readouterr().out)
+    sim = doc["stages"][-1]["result"]
+    assert code == 0 and sim["ok"], sim.get("failure") or sim
+    assert [t["type"] for t in sim["tasks"]] == ["PutDown"]
+    assert (tmp_path / "out" / "generated" / "put_down" / "controller.py").is_file()
+
+
+def test_a_part_laid_out_in_the_supply_area_is_reached(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Without a ``supply`` frame of its own the put_down block gets the supply area's first
+    slot, which ``supply.min_distance`` keeps far enough from the arm's base for the IK to
+    point the jaws down (nearer, the grasp was refused as out of reach)."""
+    text = (ROOT / "tests" / "models" / "tasks" / "put_down.assembly.xmi").read_text(encoding="utf-8")
+    lines = [line for line in text.splitlines(keepends=True) if "<supply " not in line]
+    assert len(lines) == len(text.splitlines()) - 1
+    model = tmp_path / "put_down.assembly.xmi"
+    model.write_text("".join(lines), encoding="utf-8")
+    code = main(["run", str(model), "-o", str(tmp_path / "out"), "--json"])
+    sim = json.loads(capsys.readouterr().out)["stages"][-1]["result"]
+    assert code == 0 and sim["ok"], sim.get("failure") or sim
+    assert all(p["position_error_mm"] <= 1.0 and not p["dropped"] for p in sim["parts"]), sim["parts"]

@@ -60,9 +60,15 @@ def test_a_single_part_is_grasped_at_its_supply_slot(tmp_path):
     # the part rests on the supply plane: its lowest point at the plane's height
     pts = world_points(peg) @ T[:3, :3].T + T[:3, 3]
     assert float(pts[:, 2].min()) == pytest.approx(WORKCELL["supply"]["origin"][2])
-    # the first slot starts at the area's origin along the row
+    # the first slot starts at the area's origin along the row, or farther along it where its
+    # centre comes to lie min_distance from the arm's base (the peg's slot: origin's is too near)
     area = supply_area()
-    assert float((pts @ area["row"]).min()) == pytest.approx(float(area["origin"] @ area["row"]))
+    start = float((pts @ area["row"]).min())
+    centre = (pts.min(axis=0) + pts.max(axis=0)) / 2.0
+    reach = float(np.linalg.norm((centre - area["robot_base"])[:2]))
+    origin_start = float(area["origin"] @ area["row"])
+    assert start == pytest.approx(origin_start) or (start > origin_start and reach == pytest.approx(area["min_distance"]))
+    assert reach >= area["min_distance"] - 1e-9
 
 
 def test_a_given_supply_frame_is_used(tmp_path):

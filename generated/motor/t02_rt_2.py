@@ -42,9 +42,9 @@ NAME = "RT_2"
 TYPE = "PegInHole"
 
 FRAMES = {
-    "approach_grasp": Frame(x=-0.18, y=-0.18, z=0.054, qw=0.0, qy=1.0),
-    "grasp": Frame(x=-0.18, y=-0.18, z=0.004, qw=0.0, qy=1.0),
-    "init": Frame(x=-0.18, y=-0.18, z=0.104, qw=0.0, qy=1.0),
+    "approach_grasp": Frame(x=-0.107511905, y=-0.18, z=0.054, qw=0.0, qy=1.0),
+    "grasp": Frame(x=-0.107511905, y=-0.18, z=0.004, qw=0.0, qy=1.0),
+    "init": Frame(x=-0.107511905, y=-0.18, z=0.104, qw=0.0, qy=1.0),
     "approach_hole": Frame(y=0.000694463, z=0.109939254, qw=0.0, qy=0.996196133, qz=-0.087139343),
     "hole": Frame(z=0.06, qw=0.0, qy=1.0),
     "assembly": Frame(z=0.032, qw=0.0, qy=1.0),

@@ -43,9 +43,9 @@ NAME = "RT_3"
 TYPE = "PegInHole"
 
 FRAMES = {
-    "approach_grasp": Frame(x=-0.06, y=-0.22, z=0.055, qw=0.0, qy=1.0),
-    "grasp": Frame(x=-0.06, y=-0.22, z=0.005, qw=0.0, qy=1.0),
-    "init": Frame(x=-0.06, y=-0.22, z=0.105, qw=0.0, qy=1.0),
+    "approach_grasp": Frame(x=0.012488095, y=-0.22, z=0.055, qw=0.0, qy=1.0),
+    "grasp": Frame(x=0.012488095, y=-0.22, z=0.005, qw=0.0, qy=1.0),
+    "init": Frame(x=0.012488095, y=-0.22, z=0.105, qw=0.0, qy=1.0),
     "approach_hole": Frame(y=0.000868079, z=0.110924067, qw=0.0, qy=0.996196133, qz=-0.087139343),
     "hole": Frame(z=0.061, qw=0.0, qy=1.0),
     "assembly": Frame(z=0.055, qw=0.0, qy=1.0),

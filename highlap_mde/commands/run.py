@@ -128,9 +128,11 @@ def run_stages(args: argparse.Namespace, log: Log, start: str = "plan") -> Outco
                      "(highlap simulate runs them on it)")
     else:
         t = time.perf_counter()
-        program = out / "generated" / name
+        # the package generate wrote (named after the product, not after the model file)
+        program = next((Path(f).parent for f in gdoc["files"] if Path(f).name == "controller.py"),
+                       out / "generated" / name)
         log(f"simulate {program} on the pybullet workcell")
-        simulated = _stage(simulate, log, model=str(program), output=str(out / "sim"),
+        simulated = _stage(simulate, log, model=str(program), output=str(out / "sim"), assembly=str(args.model),
                            video=str(out / "sim" / f"{name}.gif"), progress=not args.json)
         seconds = time.perf_counter() - t
         ok = simulated.code == 0

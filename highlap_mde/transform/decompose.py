@@ -348,7 +348,8 @@ BINDERS: dict[str, Callable[[Any, dict[str, float], list[Diagnostic] | None], Bi
 
 def supply_area() -> dict[str, Any]:
     """The ``supply`` area of the workcell description (``sim/workcell.json``): origin,
-    row, next_row (unit, horizontal), row_length, spacing, clearance (m, world)."""
+    row, next_row (unit, horizontal), row_length, spacing, clearance, min_distance (0 when
+    not given) and the arm's ``robot_base`` (m, world)."""
     try:
         workcell = json.loads((data_dir("sim") / "workcell.json").read_text(encoding="utf-8"))
         area = dict(workcell["supply"])
@@ -358,6 +359,10 @@ def supply_area() -> dict[str, Any]:
                 raise ValueError(f"supply.{key} is not a 3-vector")
         for key in ("row_length", "spacing", "clearance"):
             area[key] = float(area[key])
+        area["min_distance"] = float(area.get("min_distance", 0.0))
+        area["robot_base"] = np.array(workcell.get("robot", {}).get("base", (0.0, 0.0, 0.0)), dtype=float)
+        if area["robot_base"].shape != (3,):
+            raise ValueError("robot.base is not a 3-vector")
     except (OSError, KeyError, TypeError, ValueError) as exc:
         raise TransformError(f"the workcell description {data_dir('sim') / 'workcell.json'} has no usable "
                              f"supply area ({exc}): give supply.origin, row, next_row, row_length, spacing "
@@ -379,7 +384,9 @@ def supply_layout(assembly: Any, area: dict[str, Any] | None = None) -> dict[int
     ``spacing`` beyond the deepest box of the row along ``next_row``. The first row
     starts at ``origin`` along ``row``; its near edge lies at ``origin`` along
     ``next_row``, or ``clearance`` beyond the assembled product's footprint if that is
-    farther."""
+    farther. A slot whose box centre would lie nearer than ``min_distance`` (horizontal)
+    to the arm's base moves on along the row until it does not: nearer than that the arm
+    cannot point the jaws down at the table (``sim/workcell.json`` gives what was measured)."""
     area = supply_area() if area is None else area
     origin, row, nxt = area["origin"], area["row"], area["next_row"]
     spacing, length = area["spacing"], area["row_length"]
@@ -403,19 +410,36 @@ def supply_layout(assembly: Any, area: dict[str, Any] | None = None) -> dict[int
             pts = B[:3, 3][None, :]
         along, across, up = pts @ row, pts @ nxt, pts[:, 2]
         width, deep = float(np.ptp(along)), float(np.ptp(across))
-        if used and cursor + width > length + 1e-12:
-            near += depth + spacing
-            cursor, depth, used = 0.0, 0.0, 0
-        start = float(origin @ row) + cursor
-        target = start * row + (near + deep / 2.0) * nxt
-        current = float(along.min()) * row + (float(across.min()) + deep / 2.0) * nxt
-        shift = target - current
+        centre = (pts.min(axis=0) + pts.max(axis=0)) / 2.0
+        while True:
+            if used and cursor + width > length + 1e-12:
+                near += depth + spacing
+                cursor, depth, used = 0.0, 0.0, 0
+            start = float(origin @ row) + cursor
+            target = start * row + (near + deep / 2.0) * nxt
+            current = float(along.min()) * row + (float(across.min()) + deep / 2.0) * nxt
+            shift = target - current
+            skip = _skip_to_distance((centre + shift - area["robot_base"])[:2], row[:2], area["min_distance"])
+            if skip <= 1e-9:
+                break
+            cursor += skip
+            used += 1  # the gap left open counts as used: the part moves on or to the next row
         shift[2] = float(origin[2]) - float(up.min())
         out[id(c)] = _translate(B, shift)
         cursor += width + spacing
         depth = max(depth, deep)
         used += 1
     return out
+
+
+def _skip_to_distance(offset: np.ndarray, row: np.ndarray, distance: float) -> float:
+    """How far (m, >= 0) a point at ``offset`` (horizontal, from the arm's base) moves along
+    ``row`` until it lies at least ``distance`` from the base; 0 when it does already."""
+    if float(offset @ offset) >= distance * distance:
+        return 0.0
+    along = float(offset @ row) / float(row @ row)
+    rest = float(offset @ offset) - along * along * float(row @ row)  # squared distance from the row's line
+    return max(0.0, -along + float(np.sqrt(max(distance * distance - rest, 0.0) / float(row @ row))))
 
 
 def supply_transform(task: Any, layout: dict[int, np.ndarray] | None = None) -> np.ndarray:
