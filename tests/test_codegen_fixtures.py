@@ -46,10 +46,9 @@ def test_generated_controller_runs_every_task_type(name: str, tmp_path: Path) ->
 #: reason: open gaps of the workcell; their kinematic validation tests still run. The
 #: physics of every task type is tested on the planned models in test_sim_task_types.py.
 PHYSICS_LEFT_OUT = {
-    # no supply pose of its own: in the supply area's first slot (0.15 m from the arm's
-    # base) the pick frames are out of reach; given one inside reach, 'Inserting peg' ends
-    # in the timeout (0.1 mm radial clearance through a plate)
-    "peg_in_hole": "pick frames out of reach; the insertion times out",
+    # picked from its supply slot, then 'Inserting peg' ends in the timeout: through the
+    # plate's 0.1 mm radial clearance the peg jams 10 mm above its seat (peak 84 N)
+    "peg_in_hole": "the insertion through a 0.1 mm clearance times out",
     # this hand-built plan's grasp: 'Transfer approach grasp to grasp' ends in the timeout
     # (the planned corner model assembles, test_sim_task_types.py)
     "corner": "the move to the grasp times out",
