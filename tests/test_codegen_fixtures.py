@@ -49,9 +49,11 @@ PHYSICS_LEFT_OUT = {
     # picked from its supply slot, then 'Inserting peg' ends in the timeout: through the
     # plate's 0.1 mm radial clearance the peg jams 10 mm above its seat (peak 84 N)
     "peg_in_hole": "the insertion through a 0.1 mm clearance times out",
-    # this hand-built plan's grasp: 'Transfer approach grasp to grasp' ends in the timeout
-    # (the planned corner model assembles, test_sim_task_types.py)
-    "corner": "the move to the grasp times out",
+    # this hand-built plan grasps along its diagonal approach: the tool axis 45 deg from the
+    # vertical, 18 mm above the table; 'Transfer approach grasp to grasp' never gets there and
+    # ends in the timeout without a contact (the planned corner model grasps from above and
+    # assembles, test_sim_task_types.py)
+    "corner": "the tilted grasp near the table is not reached: the move to it times out",
 }
 
 
