@@ -9,6 +9,11 @@ core). With ``--old TREE`` (a source tree of an earlier commit, e.g. ``git archi
 so both see the same machine load. Prints the best and the median of each, and writes
 one JSON document ``{"runs": [...], "summary": {...}}`` to ``--out``.
 
+The runs import compiled bytecode, as an installed command does: the child processes may
+write ``__pycache__`` (``PYTHONDONTWRITEBYTECODE`` is removed from their environment) and
+one uncounted warm-up run of each code comes first. ``--no-bytecode`` measures the other
+case (every module of the package compiled from source in every run).
+
     python bench/cli_plan.py [--runs 7] [--old TREE] [--model examples/cranfield/cranfield.assembly.xmi]
 """
 
@@ -30,9 +35,13 @@ HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
 
 
-def one_run(model: Path, tree: Path | None, args: list[str]) -> dict[str, Any]:
+def one_run(model: Path, tree: Path | None, args: list[str], bytecode: bool = True) -> dict[str, Any]:
     """One ``highlap plan`` process: wall and CPU seconds, exit status, files written."""
     env = dict(os.environ)
+    if bytecode:
+        env.pop("PYTHONDONTWRITEBYTECODE", None)
+    else:
+        env["PYTHONDONTWRITEBYTECODE"] = "1"
     if tree is not None:
         env["PYTHONPATH"] = str(tree) + os.pathsep + env.get("PYTHONPATH", "")
     with tempfile.TemporaryDirectory(prefix="highlap-cli-") as out:
@@ -69,21 +78,29 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--runs", type=int, default=7, help="runs of each code (default 7)")
     parser.add_argument("--old", metavar="TREE", help="also run the highlap_mde of this source tree, alternating")
     parser.add_argument("--out", default=str(HERE / "cli_plan.json"), help="the JSON file written")
+    parser.add_argument("--no-bytecode", action="store_true",
+                        help="compile every module from source in every run (PYTHONDONTWRITEBYTECODE=1)")
     parser.add_argument("plan_args", nargs="*", help="more arguments for highlap plan (after --)")
     args = parser.parse_args(argv)
     model = Path(args.model).resolve()
     old = Path(args.old).resolve() if args.old else None
+    trees = [None, old] if old is not None else [None]
+    bytecode = not args.no_bytecode
+    if bytecode:
+        for tree in trees:  # the warm-up: writes the bytecode the counted runs import
+            one_run(model, tree, args.plan_args)
     runs = []
     for k in range(args.runs):
-        for tree in ([None, old] if old is not None else [None]):
-            r = one_run(model, tree, args.plan_args)
+        for tree in trees:
+            r = one_run(model, tree, args.plan_args, bytecode)
             r["run"] = k + 1
             runs.append(r)
             print(f"{r['code']:7s} run {k + 1}: {r['seconds']:.3f} s wall, {r['cpu_seconds']:.3f} s CPU, "
                   f"load {r['loadavg_1min']:.2f}, exit {r['returncode']}, {len(r['files'])} files", flush=True)
     document = {"model": str(model.relative_to(REPO)) if model.is_relative_to(REPO) else str(model),
                 "command": "python -m highlap_mde.cli plan MODEL -o DIR " + " ".join(args.plan_args),
-                "cpus": os.cpu_count(), "runs": runs, "summary": summary(runs)}
+                "cpus": os.cpu_count(), "bytecode": "cached (one warm-up run first)" if bytecode else "none",
+                "runs": runs, "summary": summary(runs)}
     Path(args.out).write_text(json.dumps(document, indent=1) + "\n")
     for code, s in document["summary"].items():
         print(f"{code}: best {s['best_seconds']:.3f} s, median {s['median_seconds']:.3f} s wall; "

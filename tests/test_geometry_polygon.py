@@ -128,3 +128,18 @@ def test_orthonormal_to_projects_the_hint_else_falls_back() -> None:
 
 def test_module_examples() -> None:
     assert doctest.testmod(polygon).failed == 0
+
+
+def test_cross_is_numpy_cross_bit_for_bit() -> None:
+    """The planner's cross product gives exactly np.cross's bits (single vectors, stacks, broadcast)."""
+    from highlap_mde.geometry.polygon import cross
+
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        k = int(rng.integers(1, 20))
+        a = rng.standard_normal((k, 3)) * 10.0 ** rng.integers(-6, 6, (k, 1))
+        b = rng.standard_normal((k, 3))
+        assert cross(a, b).tobytes() == np.cross(a, b).tobytes()
+        assert cross(a, b[0]).tobytes() == np.cross(a, b[0]).tobytes()
+        assert cross(a[0], b[0]).tobytes() == np.cross(a[0], b[0]).tobytes()
+    assert cross(np.zeros((0, 3)), np.zeros((0, 3))).shape == (0, 3)

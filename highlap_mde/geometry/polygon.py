@@ -30,6 +30,7 @@ __all__ = [
     "clip_convex",
     "perpendicular_basis",
     "orthonormal_to",
+    "cross",
 ]
 
 # coordinates are rounded to this many decimals before the hull is taken, so points
@@ -152,6 +153,22 @@ def _ccw(poly: np.ndarray) -> np.ndarray:
     return poly if signed_area(poly) >= 0 else poly[::-1]
 
 
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The cross product of 3-vectors (3,) or stacks of them (k, 3), broadcast as
+    ``np.cross`` does and bit for bit its result (the same products and differences,
+    in the same order), without its generic set-up, which costs more than the product
+    itself for a few vectors."""
+    a = np.asarray(a, float)
+    b = np.asarray(b, float)
+    if a.ndim == 1 and b.ndim == 1:
+        x0, x1, x2 = float(a[0]), float(a[1]), float(a[2])
+        y0, y1, y2 = float(b[0]), float(b[1]), float(b[2])
+        return np.array([x1 * y2 - x2 * y1, x2 * y0 - x0 * y2, x0 * y1 - x1 * y0])
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
 def perpendicular_basis(d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Two unit vectors (u, v) such that (u, v, d) is a right-handed orthogonal frame.
 
@@ -160,12 +177,12 @@ def perpendicular_basis(d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     The choice depends only on d, so the same axis always gets the same basis."""
     d = np.asarray(d, float)
     if d.ndim == 1:
-        u = np.cross(d, _X if abs(d[0]) < 0.9 else _Y)
+        u = cross(d, _X if abs(d[0]) < 0.9 else _Y)
         u /= np.linalg.norm(u)
     else:
-        u = np.cross(d, np.where(np.abs(d[:, :1]) < 0.9, _X, _Y))
+        u = cross(d, np.where(np.abs(d[:, :1]) < 0.9, _X, _Y))
         u /= np.maximum(np.linalg.norm(u, axis=1, keepdims=True), 1e-300)
-    return u, np.cross(d, u)
+    return u, cross(d, u)
 
 
 def orthonormal_to(d: np.ndarray, hint: np.ndarray | None = None) -> np.ndarray:

@@ -40,6 +40,9 @@ class _Package:
         classifier = self.epackage.getEClassifier(name)
         if classifier is None:
             raise AttributeError(f"the metamodel package {self.name!r} has no classifier {name!r}")
+        # kept on the instance: the next access finds it without asking the package (a
+        # linear search by name), and the loaded metamodel never changes
+        self.__dict__[name] = classifier
         return classifier
 
     def classifiers(self) -> list[Any]:

@@ -54,53 +54,71 @@ def to_model(result: Any, assembly: Any, name: str | None = None) -> Any:
     """The ``andor.AndOrGraph`` of a planner result (see the module docstring)."""
     mm = metamodel()
     A = mm.andor
+    Node, Orientation, Hyperarc, CostTerms = A.Node, A.Orientation, A.Hyperarc, A.CostTerms
+    stability_literal = {k: getattr(A.Stability, k) for k in ("TOTAL", "PARTIAL", "NONE")}
+    lds_literal: dict[str, Any] = {}
     graph = A.AndOrGraph(name=name or f"{assembly.name}.andor")
     graph.assembly = assembly
     comps = result.components
     number: dict[int, Any] = {}
+    # the saved gravity of a stable direction, by its bytes: the same 26 directions recur
+    gravity_of: dict[bytes, list[float]] = {}
+    nodes = []
     for k, mask in enumerate(result.enumeration.nodes, start=1):
         nr = result.nodes[mask]
-        node = A.Node(number=k)
-        for i in bits(mask):
-            node.components.append(comps[i])
+        node = Node(number=k)
+        node.components.extend([comps[i] for i in bits(mask)])
         if nr.cost:
             node.nodeCost = float(round(nr.cost, 12)) + 0.0
         st = nr.stability
         if st is not None:
-            node.stability = getattr(A.Stability, st.kind)
+            node.stability = stability_literal[st.kind]
+            orientations = []
             for d, force in st.stable:
-                o = A.Orientation(maxContactForce=float(round(force, 9)) + 0.0) if force else A.Orientation()
-                o.gravity.extend([float(x) + 0.0 for x in np.round(d, 12)])
-                node.stableOrientations.append(o)
+                o = Orientation(maxContactForce=float(round(force, 9)) + 0.0) if force else Orientation()
+                key = d.tobytes()
+                gravity = gravity_of.get(key)
+                if gravity is None:
+                    gravity = gravity_of[key] = [float(x) + 0.0 for x in np.round(d, 12)]
+                o.gravity.extend(gravity)
+                orientations.append(o)
+            node.stableOrientations.extend(orientations)
             if st.preferred is not None:
-                node.preferred = node.stableOrientations[st.preferred]
-        graph.nodes.append(node)
+                node.preferred = orientations[st.preferred]
+        nodes.append(node)
         number[mask] = node
+    graph.nodes.extend(nodes)
     arc_of: dict[int, Any] = {}
+    connectivity_only = _connectivity_only(result)
+    hyperarcs = []
     k = 0
     for mask in result.enumeration.nodes:
         for cut in result.enumeration.cuts.get(mask, []):
             arc = cut.payload
             k += 1
-            h = A.Hyperarc(number=k)
+            h = Hyperarc(number=k)
             h.parent, h.active, h.passive = number[arc.parent], number[arc.active], number[arc.passive]
-            for rel in arc.relations:
-                for ssr in rel.ssrs:
-                    h.ssrs.append(ssr)
-            h.localDepartSpace = getattr(A.LocalDepartSpace, arc.lds)
+            h.ssrs.extend([ssr for rel in arc.relations for ssr in rel.ssrs])
+            lds = lds_literal.get(arc.lds)
+            if lds is None:
+                lds = lds_literal[arc.lds] = getattr(A.LocalDepartSpace, arc.lds)
+            h.localDepartSpace = lds
             h.departDirection.extend([float(x) + 0.0 for x in np.round(arc.depart, 12)])
-            if h.parent.stability is not None and not _connectivity_only(result):
-                h.stability = h.parent.stability
+            if not connectivity_only:
+                parent_stability = h.parent.stability
+                if parent_stability is not None:
+                    h.stability = parent_stability
             if arc.cost:
                 h.arcCost = float(round(arc.cost, 12)) + 0.0
-            terms = A.CostTerms()
+            terms = CostTerms()
             for c in CRITERIA:
                 value = float(round(arc.terms.get(c, 0.0), 12)) + 0.0
                 if value:  # 0 is the default: leave it unset (saved the same)
                     setattr(terms, c, value)
             h.costs = terms
-            graph.hyperarcs.append(h)
+            hyperarcs.append(h)
             arc_of[id(arc)] = h
+    graph.hyperarcs.extend(hyperarcs)
     graph.root = number[result.enumeration.root]
     w = mm.assembly.CostWeights()
     for c in CRITERIA:
@@ -110,8 +128,7 @@ def to_model(result: Any, assembly: Any, name: str | None = None) -> Any:
         graph.planCount = int(result.plan_count)
     for rank, plan in enumerate(result.plans, start=1):
         p = A.AssemblyPlan(rank=rank, totalCost=float(round(plan.cost, 12)) + 0.0)
-        for arc in plan.arcs:
-            p.hyperarcs.append(arc_of[id(arc)])
+        p.hyperarcs.extend([arc_of[id(arc)] for arc in plan.arcs])
         graph.plans.append(p)
     return graph
 

@@ -42,7 +42,7 @@ from typing import Any, cast
 import highspy
 import numpy as np
 
-from highlap_mde.geometry.polygon import perpendicular_basis
+from highlap_mde.geometry.polygon import cross, perpendicular_basis
 
 __all__ = ["Body", "ContactPoint", "ContactArrays", "Equilibrium", "StabilityResult", "DIRECTIONS", "equilibrium", "classify"]
 
@@ -201,9 +201,11 @@ class _DirectLP:
             _IDLE.append(self.highs)
         self.highs = None
 
-    def solve(self, rows: int, rhs: np.ndarray) -> tuple[bool, np.ndarray, np.ndarray, float]:
+    def solve(self, rows: int, rhs: np.ndarray, duals: bool = True) -> tuple[bool, np.ndarray, np.ndarray, float]:
         """Set rows 0..rows-1 to equal ``rhs``; (optimal, x, row duals, objective); when
-        infeasible, the row duals are HiGHS's dual (Farkas) ray, if it has one."""
+        infeasible, the row duals are HiGHS's dual (Farkas) ray, if it has one. Without
+        ``duals`` an optimal solve returns no row duals (empty) and no objective (nan):
+        the min-max programme needs its primal solution only."""
         values = np.ascontiguousarray(rhs[:rows], dtype=float)
         # all rows at once (in the binding, missing from highspy's type stubs)
         cast(Any, self.highs).changeRowsBounds(rows, self._rows[:rows], values, values)
@@ -218,6 +220,8 @@ class _DirectLP:
                     ray = np.asarray(values, float)
             return False, np.zeros(0), ray, math.inf
         sol = self.highs.getSolution()
+        if not duals:
+            return True, np.asarray(sol.col_value), np.zeros(0), math.nan
         return True, np.asarray(sol.col_value), np.asarray(sol.row_dual), float(self.highs.getInfo().objective_function_value)
 
 
@@ -265,7 +269,7 @@ class _Programme:
                 sel = r >= 0
                 if not sel.any():
                     continue
-                torque = np.cross(X[sel] - coms[body_idx[sel]], D[sel])
+                torque = cross(X[sel] - coms[body_idx[sel]], D[sel])
                 # every (row, column) once per pass (a column is one contact point of one
                 # pair of bodies, p != q): plain assignment equals adding to the zeros
                 rows, cs = 6 * r[sel], cols[sel]
@@ -273,9 +277,14 @@ class _Programme:
                     A[rows + j, cs] += sign * D[sel, j]
                     A[rows + 3 + j, cs] += sign * torque[:, j]
         self.A = A
+        # the columns of the pushing and of the free (attached) forces, for the dual checks
+        self._A_push_T = A[:, self.pushing].T
+        self._A_free_T = A[:, ~self.pushing].T
         self.masses = np.array([bodies[b].mass for b in free])
         # per contact point: the sum of its pushing lambdas <= t
         push_idx = np.nonzero(self.pushing)[0]
+        self._push_idx = push_idx
+        self._push_owner = own[push_idx]
         pts, inv = np.unique(own[push_idx], return_inverse=True)
         U = np.zeros((len(pts), nvar + 1))
         U[inv, push_idx] = 1.0
@@ -300,13 +309,18 @@ class _Programme:
         return b
 
     def normal_forces(self, lam: np.ndarray) -> np.ndarray:
-        """The normal force at each contact point (sum of its pushing edges)."""
-        out = np.zeros(self.ncontacts)
-        np.add.at(out, self.contact_of[self.pushing], lam[self.pushing])
-        return out
+        """The normal force at each contact point (sum of its pushing edges, added in
+        column order as ``np.add.at`` would)."""
+        return np.bincount(self._push_owner, weights=lam[self._push_idx], minlength=self.ncontacts)
 
-    def solve(self, g: np.ndarray) -> tuple[Equilibrium, np.ndarray | None]:
-        """The min-max-force equilibrium under ``g``, or unstable."""
+    def max_normal_force(self, lam: np.ndarray) -> float:
+        """The largest normal force (N) of the forces ``lam`` (0 without contacts)."""
+        return float(np.max(self.normal_forces(lam), initial=0.0))
+
+    def solve(self, g: np.ndarray, forces: bool = True) -> tuple[Equilibrium, np.ndarray | None]:
+        """The min-max-force equilibrium under ``g``, or unstable; without ``forces`` the
+        equilibrium holds no contact forces (``forces`` None) and its largest force is
+        left to :meth:`max_normal_force` of the returned lambdas."""
         if not self.free:
             return Equilibrium(True, 0.0, np.zeros((0, 3))), np.zeros(0)
         nvar = len(self.directions)
@@ -326,7 +340,7 @@ class _Programme:
                 hi = np.concatenate([b, np.zeros(len(self.U))])
                 col_lo = np.concatenate([np.where(self.pushing, 0.0, -np.inf), [0.0]])
                 self._minmax = _DirectLP(c, A, lo, hi, col_lo, np.full(nvar + 1, np.inf))
-            ok, x, ray, _ = self._minmax.solve(m, b)
+            ok, x, ray, _ = self._minmax.solve(m, b, duals=False)
             if not ok:
                 self.last_ray = ray[:m] if len(ray) >= m else None
                 return Equilibrium(False), None
@@ -346,7 +360,9 @@ class _Programme:
             lam = res.x[:nvar]
         if not self.check(lam, g):
             return Equilibrium(False), None
-        return Equilibrium(True, float(np.max(self.normal_forces(lam), initial=0.0)), self.forces(lam)), lam
+        if not forces:
+            return Equilibrium(True, math.nan), lam
+        return Equilibrium(True, self.max_normal_force(lam), self.forces(lam)), lam
 
     def ray_certificate(self, g: np.ndarray) -> np.ndarray | None:
         """The certificate of :meth:`certificate` from the dual ray of the last infeasible
@@ -359,8 +375,7 @@ class _Programme:
             scale = max(1.0, float(np.abs(y).max()))
             if float(b @ y) <= 1e-9 * scale * max(1.0, float(np.abs(b).max())):
                 continue
-            if np.any(self.A[:, self.pushing].T @ y > 1e-9 * scale) or \
-                    np.any(np.abs(self.A[:, ~self.pushing].T @ y) > 1e-9 * scale):
+            if np.any(self._A_push_T @ y > 1e-9 * scale) or np.any(np.abs(self._A_free_T @ y) > 1e-9 * scale):
                 continue
             c = np.zeros(3)
             for k, mass in enumerate(self.masses):
@@ -410,8 +425,7 @@ class _Programme:
             y = np.asarray(res.eqlin.marginals, float)
         # keep only a certificate that is dual feasible to a safe margin
         scale = max(1.0, float(np.abs(y).max()))
-        if np.any(self.A[:, self.pushing].T @ y > 1e-9 * scale) or \
-                np.any(np.abs(self.A[:, ~self.pushing].T @ y) > 1e-9 * scale):
+        if np.any(self._A_push_T @ y > 1e-9 * scale) or np.any(np.abs(self._A_free_T @ y) > 1e-9 * scale):
             return None, fun
         c = np.zeros(3)
         for k, mass in enumerate(self.masses):
@@ -487,13 +501,13 @@ def _classify(prog: _Programme, g: float, workcell_down: Sequence[float], exhaus
                     lam = combo
         if lam is None:
             if exhaustive:
-                eq, lam = prog.solve(g * d)
+                eq, lam = prog.solve(g * d, forces=False)
                 if not eq.stable:
                     continue
             else:
                 # the min-max programme; when infeasible, its dual ray (or else the dual
                 # of the elastic programme) certifies a whole half-space of directions
-                eq, lam = prog.solve(g * d)
+                eq, lam = prog.solve(g * d, forces=False)
                 if not eq.stable:
                     cert = prog.ray_certificate(g * d)
                     if cert is None:
@@ -503,7 +517,7 @@ def _classify(prog: _Programme, g: float, workcell_down: Sequence[float], exhaus
                     continue
         assert lam is not None
         solved[i] = lam
-        stable.append((d.copy(), float(np.max(prog.normal_forces(lam), initial=0.0))))
+        stable.append((d.copy(), prog.max_normal_force(lam)))
     stable.sort(key=lambda item: _index(item[0]))
     kind = "TOTAL" if len(stable) == len(DIRECTIONS) else ("NONE" if not stable else "PARTIAL")
     preferred = None
