@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import argparse
 import sys
+import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 from highlap_mde.commands._common import Log, Outcome, model_name, output_dir
 from highlap_mde.errors import PlanningError, ValidationError
@@ -15,6 +17,7 @@ NAME = "plan"
 HELP = "plan every feasible assembly sequence of an assembly model into an AND/OR graph and pick the best plan (section III)"
 
 DEFAULT_OUTPUT = Path("highlap-out")
+_T = TypeVar("_T")
 #: larger AND/OR graphs get a DOT file but no SVG (Graphviz's layout time explodes)
 SVG_MAX_HYPERARCS = 2000
 #: larger AND/OR graphs get no SVG: it would not be legible (Cranfield's 174 nodes drew 28,433 pt wide);
@@ -119,15 +122,18 @@ def run(args: argparse.Namespace, log: Log) -> Outcome:
                             diagnostics=result.infeasible)
     # the documents are made before the first file is written: a failure leaves no partial output
     documents = _documents(graph, name, connectivity_only=args.connectivity_only)
-    svgs, svg_notes = _svgs(graph, name, documents)
+    if args.write_contacts and (out / f"{name}.assembly.xmi").resolve() == model.resolve():
+        raise PlanningError(f"--write-contacts would overwrite the input model {model}; choose another "
+                            f"output folder with -o", str(model))
+    # Graphviz lays the pictures out in its own process while the XMI is written (a
+    # missing or failing dot is a note, never an error, so no file depends on it)
+    pending_svgs = _in_background(_svgs, len(graph.nodes), len(graph.hyperarcs), name, documents)
     written = []
     if args.write_contacts:
-        if (out / f"{name}.assembly.xmi").resolve() == model.resolve():
-            raise PlanningError(f"--write-contacts would overwrite the input model {model}; choose another "
-                                f"output folder with -o", str(model))
         write_contacts(assembly, result_contacts(result))
         written.append(models.save(assembly, out / f"{name}.assembly.xmi"))
     written.append(models.save(graph, out / f"{name}.andor.xmi"))
+    svgs, svg_notes = pending_svgs()
     for file_name, data in {**documents, **svgs}.items():
         write_atomic(out / file_name, data)
         written.append(out / file_name)
@@ -214,9 +220,33 @@ def _documents(graph: Any, name: str, connectivity_only: bool = False) -> dict[s
             f"{name}.andor.html": render_andor_page(graph, labels).encode()}
 
 
-def _svgs(graph: Any, name: str, documents: dict[str, bytes]) -> tuple[dict[str, bytes], list[str]]:
-    """The SVGs Graphviz draws (the plan tree; the whole AND/OR graph only while it is
-    legible) and the notes on those it did not draw."""
+def _in_background(fn: Callable[..., _T], *args: Any) -> Callable[[], _T]:
+    """``fn(*args)`` started in a thread; the returned function waits for its result (or
+    raises its exception). For work that waits on another process, such as Graphviz."""
+    box: dict[str, Any] = {}
+
+    def work() -> None:
+        try:
+            box["result"] = fn(*args)
+        except BaseException as exc:  # handed to the caller by result()
+            box["error"] = exc
+
+    thread = threading.Thread(target=work, name="highlap-svg", daemon=True)
+    thread.start()
+
+    def result() -> _T:
+        thread.join()
+        if "error" in box:
+            raise box["error"]
+        value: _T = box["result"]
+        return value
+
+    return result
+
+
+def _svgs(nodes: int, hyperarcs: int, name: str, documents: dict[str, bytes]) -> tuple[dict[str, bytes], list[str]]:
+    """The SVGs Graphviz draws (the plan tree; the whole AND/OR graph of ``nodes`` nodes and
+    ``hyperarcs`` hyperarcs only while it is legible) and the notes on those it did not draw."""
     from highlap_mde.codegen.graphviz import render_svg
 
     svgs: dict[str, bytes] = {}
@@ -224,11 +254,11 @@ def _svgs(graph: Any, name: str, documents: dict[str, bytes]) -> tuple[dict[str,
     if svg is None:  # no Graphviz (or it failed): the DOT files are there to render
         return svgs, [f"{note} (the DOT files are written)"]
     svgs[f"{name}.plan.svg"] = svg
-    if len(graph.nodes) > SVG_MAX_NODES:
-        return svgs, [f"the AND/OR graph has {len(graph.nodes)} nodes, too many for a legible SVG (at most "
+    if nodes > SVG_MAX_NODES:
+        return svgs, [f"the AND/OR graph has {nodes} nodes, too many for a legible SVG (at most "
                       f"{SVG_MAX_NODES}): see {name}.andor.html (interactive) and the plan tree {name}.plan.svg"]
-    if len(graph.hyperarcs) > SVG_MAX_HYPERARCS:
-        return svgs, [f"the AND/OR graph has {len(graph.hyperarcs)} hyperarcs, more than Graphviz lays out in "
+    if hyperarcs > SVG_MAX_HYPERARCS:
+        return svgs, [f"the AND/OR graph has {hyperarcs} hyperarcs, more than Graphviz lays out in "
                       f"reasonable time ({SVG_MAX_HYPERARCS}): no SVG; see {name}.andor.html"]
     svg, note = render_svg(documents[f"{name}.andor.dot"].decode(), fast=True, timeout=SVG_TIMEOUT)
     if svg is None:

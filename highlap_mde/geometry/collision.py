@@ -294,8 +294,17 @@ class SweepChecker:
         return hit
 
     def interpenetrates(self, moving: Sequence[int], other: Sequence[int]) -> bool:
-        """Whether the two halves overlap in the assembled pose (contradicting contacts)."""
-        return any(self.pair_interpenetrates(a, b) for a in moving for b in other)
+        """Whether the two halves overlap in the assembled pose (contradicting contacts):
+        :meth:`pair_interpenetrates` of each pair in turn, its cache read inline."""
+        start = self._start
+        for a in moving:
+            for b in other:
+                hit = start.get((a, b) if a < b else (b, a))
+                if hit is None:
+                    hit = self.pair_interpenetrates(a, b)
+                if hit:
+                    return True
+        return False
 
     def sweep_free(self, moving: Sequence[int], other: Sequence[int], direction: Sequence[float]) -> bool:
         """Whether the half ``moving`` leaves ``other`` along ``direction`` without collision."""

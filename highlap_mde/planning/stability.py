@@ -290,6 +290,8 @@ class _Programme:
         U[inv, push_idx] = 1.0
         U[:, -1] = -1.0
         self.U = U
+        self._rhs_key: bytes | None = None
+        self._rhs_value = np.zeros(0)
         self._minmax: _DirectLP | None = None
         self.last_ray: np.ndarray | None = None
         self._elastic: _DirectLP | None = None
@@ -304,8 +306,16 @@ class _Programme:
         self._minmax = self._elastic = None
 
     def rhs(self, g: np.ndarray) -> np.ndarray:
+        """The equality right-hand side under gravity ``g`` (the force rows -m g, torque
+        rows 0). The last one is kept (a solve, its check and its certificate ask for the
+        same g): callers must not modify it."""
+        g = np.asarray(g, float)
+        key = g.tobytes()
+        if key == self._rhs_key:
+            return self._rhs_value
         b = np.zeros(6 * len(self.free))
-        b.reshape(-1, 6)[:, :3] = -self.masses[:, None] * np.asarray(g, float)  # the force rows: -m g
+        b.reshape(-1, 6)[:, :3] = -self.masses[:, None] * g  # the force rows: -m g
+        self._rhs_key, self._rhs_value = key, b
         return b
 
     def normal_forces(self, lam: np.ndarray) -> np.ndarray:
