@@ -135,3 +135,20 @@ def test_solid_pieces_of_a_bad_solid_is_a_model_error() -> None:
 
 def test_module_examples() -> None:
     assert doctest.testmod(convex).failed == 0
+
+
+@pytest.mark.parametrize("name", ["cranfield", "motor"])
+def test_convex_vertices_are_the_pieces_vertices_bit_for_bit(name: str) -> None:
+    """The sweep tests' vertex arrays are those of the convex pieces, in both frames."""
+    from highlap_mde.model.resource import ModelSet
+
+    root = Path(__file__).resolve().parent.parent
+    assembly = ModelSet().load(root / "examples" / name / f"{name}.assembly.xmi", expected="assembly.Assembly")
+    for comp in assembly.components:
+        for world in (True, False):
+            meshes = convex.convex_pieces(comp, world=world)
+            arrays = convex.convex_vertices(comp, world=world)
+            assert len(meshes) == len(arrays)
+            for m, v in zip(meshes, arrays, strict=True):
+                assert np.asarray(m.vertices).tobytes() == v.tobytes()
+    csg.clear_cache()

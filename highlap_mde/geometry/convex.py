@@ -87,7 +87,7 @@ from highlap_mde.geometry.polygon import (
     signed_area,
 )
 
-__all__ = ["MESH_CONVEXITY", "MESH_MAX_DEPTH", "convex_pieces", "solid_pieces"]
+__all__ = ["MESH_CONVEXITY", "MESH_MAX_DEPTH", "convex_pieces", "convex_vertices", "solid_pieces"]
 
 #: a non-convex mesh part is replaced by its hull once it fills this share of it
 MESH_CONVEXITY = 0.99
@@ -108,11 +108,27 @@ def convex_pieces(component: Any, world: bool = True) -> list[trimesh.Trimesh]:
     A bad solid or frame is a :class:`~highlap_mde.errors.ModelError` located at the
     offending element.
     """
-    # the cache has meshed (and so checked) the solid before it asks for the pieces
-    local = cached(component, "convex_pieces", lambda: _trimeshes(component.solid, model_dir(component)))
+    local = cached(component, "convex_pieces", lambda: [to_trimesh(p.manifold) for p in _built_pieces(component)])
     if not world:
         return local
     return world_cached(component, "convex_pieces", lambda B: [_placed(p, B) for p in local])
+
+
+def convex_vertices(component: Any, world: bool = True) -> list[np.ndarray]:
+    """The vertices (n, 3) of each of :func:`convex_pieces` (the same pieces, the same
+    values, placed the same way), without making meshes of them: all the sweep tests
+    need. Cached with the component's mesh and shared: do not modify them."""
+    local = cached(component, "convex_vertices", lambda: [_vertices(p.manifold).copy()
+                                                          for p in _built_pieces(component)])
+    if not world:
+        return local
+    return world_cached(component, "convex_vertices", lambda B: [v @ B[:3, :3].T + B[:3, 3] for v in local])
+
+
+def _built_pieces(component: Any) -> list[_Built]:
+    """The convex pieces of the component's solid as built (base frame), computed once."""
+    # the cache has meshed (and so checked) the solid before it asks for the pieces
+    return cached(component, "convex_built", lambda: _pieces(component.solid, np.eye(4), True, model_dir(component)))
 
 
 def solid_pieces(solid: Any, base_dir: Path | None = None) -> list[trimesh.Trimesh]:

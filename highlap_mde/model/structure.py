@@ -116,6 +116,19 @@ def _features(eclass: Any) -> list[Any]:
     return hit[1]
 
 
+_FEATURE: dict[tuple[int, str], tuple[Any, Any]] = {}
+
+
+def _feature(eclass: Any, name: str) -> Any:
+    """``eclass.findEStructuralFeature(name)`` (a linear search of the class's features),
+    kept per class and name."""
+    key = (id(eclass), name)
+    hit = _FEATURE.get(key)
+    if hit is None or hit[0] is not eclass:
+        hit = _FEATURE[key] = (eclass, eclass.findEStructuralFeature(name))
+    return hit[1]
+
+
 def _is_reference(feat: Any) -> bool:
     return hasattr(feat, "containment")
 
@@ -178,6 +191,7 @@ class _Checker:
         self.diagnostics: list[Diagnostic] = []
         self.others: dict[Path, _Document | str] = {}
         self.reported: set[Path] = set()
+        self._resolved: dict[Path, Path] = {}
 
     def error(self, doc: _Document, line: int | None, message: str, path: str = "") -> None:
         self.diagnostics.append(Diagnostic(doc.file, line or 1, "error", message, path))
@@ -248,7 +262,7 @@ class _Checker:
             if qn.namespace:
                 self.error(doc, line, f"unknown attribute '{key}' on {eclass.name}; remove it", path)
                 continue
-            feat = eclass.findEStructuralFeature(qn.localname)
+            feat = _feature(eclass, qn.localname)
             if feat is None or feat.derived or feat.transient:
                 self.error(doc, line, f"unknown attribute '{qn.localname}' on {eclass.name}"
                            f"{_suggest(qn.localname, known)}; known features: {', '.join(known)}", path)
@@ -276,7 +290,7 @@ class _Checker:
             if qn.namespace == XMI_NS and qn.localname == "Extension":
                 continue  # XMI's extension mechanism: tools ignore what they do not know
             cline = child.sourceline
-            feat = eclass.findEStructuralFeature(qn.localname)
+            feat = _feature(eclass, qn.localname)
             if feat is None or feat.derived or feat.transient:
                 self.error(doc, cline, f"unknown element <{qn.localname}> in {eclass.name}"
                            f"{_suggest(qn.localname, known)}; known features: {', '.join(known)}", path)
@@ -458,8 +472,8 @@ class _Checker:
         if re.match(r"[A-Za-z][A-Za-z0-9+.-]+:", file_part) and not file_part.startswith("file:"):
             return None, f"only relative file references are supported, not '{file_part}'", None
         rel = unquote(file_part.removeprefix("file://").removeprefix("file:"))
-        target = (doc.real.parent / rel).resolve()
-        if target == doc.real.resolve():
+        target = self.resolved(doc.real.parent / rel)
+        if target == self.resolved(doc.real):
             return (*self.fragment(doc, frag), None)
         other = self.other_document(target, rel)
         if isinstance(other, str):
@@ -468,6 +482,13 @@ class _Checker:
         if node is None:
             return None, why.replace("in this file", f"in '{rel}'"), other
         return node, "", other
+
+    def resolved(self, path: Path) -> Path:
+        """``path.resolve()``, once per path (every href of a file names the same few files)."""
+        out = self._resolved.get(path)
+        if out is None:
+            out = self._resolved[path] = path.resolve()
+        return out
 
     def other_document(self, target: Path, rel: str) -> _Document | str:
         if target in self.others:
@@ -499,7 +520,7 @@ class _Checker:
 def _child_path(parent: str, feat: Any, el: Any, eclass: Any, index: int) -> str:
     """The model path of a contained element, keyed as ``resource.model_path`` keys it."""
     key = el.get("name") or el.get("label")
-    if not key and el.get("number") is not None and eclass.findEStructuralFeature("number") is not None:
+    if not key and el.get("number") is not None and _feature(eclass, "number") is not None:
         key = f"{eclass.name.lower()}{el.get('number')}"
     if not key and feat.many:
         key = str(index)

@@ -27,7 +27,7 @@ import numpy as np
 from highlap_mde.errors import PlanningError
 from highlap_mde.geometry.collision import SweepChecker
 from highlap_mde.geometry.contacts import Contact, assembly_contacts, check_contacts
-from highlap_mde.geometry.convex import convex_pieces
+from highlap_mde.geometry.convex import convex_vertices
 from highlap_mde.geometry.csg import component_mesh
 from highlap_mde.model.resource import location
 from highlap_mde.planning import costs as cost_model
@@ -232,7 +232,7 @@ class _Context:
     # ------------------------------------------------------------------ geometry
     def geometry(self) -> None:
         t0 = time.perf_counter()
-        self.checker = SweepChecker([convex_pieces(c) for c in self.components])
+        self.checker = SweepChecker([convex_vertices(c) for c in self.components])
         bodies = []
         for c in self.components:
             mesh = component_mesh(c)
