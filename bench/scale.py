@@ -38,6 +38,10 @@ With ``--old TREE`` every record is run a second time, right after, with the ``h
 of that source tree (e.g. ``git archive <commit> | tar -x -C TREE``): the old code's
 figures in the same run, on the same machine load (``"code": "old"``).
 
+The workers import compiled bytecode, as an installed package does (the modules that a
+stage imports first count in its time): ``PYTHONDONTWRITEBYTECODE`` is removed from their
+environment and one uncounted warm-up record of each code comes first.
+
     python bench/scale.py [--json] [--cap 120] [--family pegs] [--sizes 4,8,12] [--modes full] [--old TREE]
 """
 
@@ -172,6 +176,7 @@ def run_record(family: str, n: int, mode: str, cap: float, old: str | None = Non
     with tempfile.TemporaryDirectory(prefix="highlap-scale-") as tmp:
         cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", family, str(n), mode, tmp]
         env = dict(os.environ)
+        env.pop("PYTHONDONTWRITEBYTECODE", None)  # cached bytecode, as an installed package has
         if old is not None:
             env["PYTHONPATH"] = str(Path(old).resolve()) + os.pathsep + env.get("PYTHONPATH", "")
         load = os.getloadavg()[0]
@@ -225,6 +230,10 @@ def main(argv: list[str] | None = None) -> int:
     for m in modes:
         if m not in MODES:
             parser.error(f"unknown mode {m!r}; use {', '.join(MODES)}")
+    # the warm-up: every module a worker imports gets its bytecode written (not counted)
+    run_record("towers", 1, "best-only", args.cap)
+    if args.old:
+        run_record("towers", 1, "best-only", args.cap, args.old)
     records = []
     for family in args.family or list(synthetic.FAMILIES):
         sizes = [int(s) for s in args.sizes.split(",")] if args.sizes else synthetic.FAMILIES[family][1]
@@ -252,7 +261,8 @@ def main(argv: list[str] | None = None) -> int:
                     if not args.json:
                         print(_line(r), flush=True)
                 Path(args.out).write_text(json.dumps({"records": records}, indent=1) + "\n")
-    document = {"records": records, "cpus": os.cpu_count(), "cap_seconds": args.cap}
+    document = {"records": records, "cpus": os.cpu_count(), "cap_seconds": args.cap,
+                "bytecode": "cached (one warm-up record of each code first)"}
     Path(args.out).write_text(json.dumps(document, indent=1) + "\n")
     if args.json:
         print(json.dumps(document))
