@@ -64,6 +64,7 @@ def measure(log: Any) -> dict[str, Any]:
     done(cell)
     out.update({k: press[k] for k in ("ft_error_n", "contact_force_n", "hybrid_force_error_pct",
                                       "hybrid_force_min_n", "hybrid_force_max_n", "hybrid_within_1n_pct",
+                                      "hybrid_force_mean_n", "hybrid_samples", "hybrid_window_s",
                                       "slide_speed_mm_s")})
 
     log("free motion of the held Sideplate1 (0.8 kg)")

@@ -74,11 +74,11 @@ def test_the_sensor_tells_the_truth_and_the_hybrid_move_holds_its_force(cell: Wo
     r = truth.press_and_slide(cell, BY_PART["Pendulum"], force=10.0, slide_speed=0.01, seconds=1.0)
     print(r)
     assert r["ft_error_n"] <= max(0.5, 0.05 * r["contact_force_n"])
-    # the issue asks 10 N +- 1 N throughout; single friction stick-slip events reach 1.4-2.3 N
-    # (docs/simulation.md), so this asserts what holds: the mean, nearly every sample, the worst
-    assert abs(r["hybrid_force_mean_n"] - 10.0) <= 0.3
-    assert r["hybrid_within_1n_pct"] >= 95.0
-    assert 7.5 <= r["hybrid_force_min_n"] and r["hybrid_force_max_n"] <= 12.5
+    # 10 N +- 1 N for 1 s while sliding: every control step's reading of the window (1 s from 0.3 s
+    # after the slide began, the force settled before it; truth.press_and_slide, docs/simulation.md)
+    assert r["hybrid_samples"] == round(1.0 / cell.dt) and r["hybrid_window_s"] == pytest.approx(1.0)
+    assert 9.0 <= r["hybrid_force_min_n"] and r["hybrid_force_max_n"] <= 11.0
+    assert r["hybrid_within_1n_pct"] == 100.0
     assert r["slide_speed_mm_s"] == pytest.approx(10.0, rel=0.1)
 
 

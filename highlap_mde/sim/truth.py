@@ -125,7 +125,13 @@ def press_and_slide(cell: Workcell, task: TaskSpec, force: float = 10.0, slide_s
                     seconds: float = 1.0) -> dict[str, Any]:
     """The held part pressed on the table by a HybridMove (z force controlled to
     ``force``): the sensor against pybullet's summed contact forces at rest, then the
-    force held while the target moves sideways at ``slide_speed``."""
+    force held while the target moves sideways at ``slide_speed``.
+
+    The samples that count (``hybrid_*``) are ``Readings.force`` z of every control step of
+    ``seconds`` s that start 0.3 s after the sideways HybridMove began: after the contact has
+    been established and the force has settled (it first came within 0.5 N of ``force``, then
+    0.6 s more passed) and after the break-away of the held part from static friction
+    (docs/simulation.md gives the transient before the window)."""
     pick(cell, task)
     here = cell.tcp_frame()
     down = (0.0, 0.0, -force)
@@ -146,8 +152,7 @@ def press_and_slide(cell: Workcell, task: TaskSpec, force: float = 10.0, slide_s
     run_until(cell, 0.3)
     forces = []
     y0 = cell.tcp_frame().y
-    t0 = cell.time
-    while cell.time - t0 < seconds:
+    for _ in range(int(round(seconds / cell.dt))):
         cell.step()
         forces.append(cell.read().force[2])
     moved = cell.tcp_frame().y - y0
@@ -157,6 +162,7 @@ def press_and_slide(cell: Workcell, task: TaskSpec, force: float = 10.0, slide_s
             "hybrid_force_max_n": float(fz.max()),
             "hybrid_force_error_pct": float(np.max(np.abs(fz - force)) / force * 100.0),
             "hybrid_within_1n_pct": float(np.mean(np.abs(fz - force) <= 1.0) * 100.0),
+            "hybrid_samples": len(forces), "hybrid_window_s": float(len(forces) * cell.dt),
             "slide_speed_mm_s": float(moved / seconds * 1000.0),
             "hybrid_force_trace_n": [round(float(x), 2) for x in fz[::10]]}
 

@@ -394,6 +394,7 @@ class Workcell:
         self.palm_link = self.link[PALM_LINK]
         self.rest = [float(x) for x in robot["rest_pose"]]
         self.ranges = [u - lo for lo, u in zip(self.lower, self.upper, strict=True)]
+        self._effort = np.asarray(self.effort, float)
         for j, q in zip(self.joints, self.rest, strict=True):
             p.resetJointState(self.arm, j, q)  # set-up: the arm starts in its rest pose
         self.opening = self.tool_spec.opening
@@ -402,6 +403,10 @@ class Workcell:
         p.enableJointForceTorqueSensor(self.arm, self.sensor, True)
         self.kin = _Kinematics(urdf, robot["base"], self.tcp_link, self.joints)
         self.q_target = list(self.rest)
+        #: the arm's joints are torque controlled (a force-controlled HybridMove, docs/simulation.md)
+        self._torque = False
+        self._force_integral = np.zeros(3)  # N, world: the integral term of the force law
+        self._sp_from = np.zeros(3)  # the CoC set-point at the start of this control step (world, m)
         self._command_joints()
         self._fingers(self.opening / 2)
         self.closing = False
@@ -830,9 +835,13 @@ class Workcell:
         started = time.perf_counter()
         if self.change is not None:
             self._tool_change()
+        self._servo_mode()
+        sp_from = self._coc_setpoint() if self._torque else None
         self._control()
         physics = 0.0
-        for _ in range(self.substeps):
+        for k in range(self.substeps):
+            if self._torque and sp_from is not None:
+                self._impedance(sp_from, (k + 1) / self.substeps)
             t0 = time.perf_counter()
             self.p.stepSimulation()
             physics += time.perf_counter() - t0
@@ -1078,6 +1087,8 @@ class Workcell:
         return float(np.linalg.norm(M[:3, 3] - np.asarray(target.position))) + 0.1 * angle
 
     def _command_joints(self) -> None:
+        if self._torque:
+            return  # the joints follow the impedance law's torques (_impedance)
         self.p.setJointMotorControlArray(self.arm, self.joints, pybullet.POSITION_CONTROL,
                                          targetPositions=self.q_target, forces=self.effort)
 
@@ -1099,6 +1110,8 @@ class Workcell:
             sp = sp.interpolate(m.target, frac)
         else:
             sp = self._hybrid(sp, m, step)
+            if self._torque:
+                sp = self._track_free_axes(sp, m)
         # one control step away from the last solution: damped least squares converges in a few iterations
         q = self._ik(sp, seed=self.q_target, rounds=2, iterations=100)
         if self.steps % 5 == 0 and self._ik_error(sp, q) > float(ctl["reach_tolerance"]):
@@ -1177,10 +1190,155 @@ class Workcell:
                     m.target.with_position(new.position), min(1.0, float(ctl["angular_speed"]) * self.dt / ang))
         return new
 
+    # ------------------------------------------------------------------ force control (joint torques)
+    def _force_axes(self, m: _Motion) -> list[int]:
+        """The free translational axes of ``m`` with a commanded force (indices into x, y, z of its
+        compliance frame); none when ``m`` also frees a rotation (its rotational compliance is the
+        admittance law's, tuned on the position servo: the Alignment's slides and the Screwing)."""
+        if m.kind != "hybrid" or any(a in m.free for a in ("rx", "ry", "rz")):
+            return []
+        return [i for i, a in enumerate(("tx", "ty", "tz")) if a in m.free and i < len(m.wrench) and m.wrench[i] != 0.0]
+
+    def _servo_mode(self) -> None:
+        """Switch the arm's joints between the position servo and torque control: a HybridMove that
+        commands a force along a free translational axis runs under the impedance law (``_impedance``)
+        when ``control.force_law`` is ``impedance``; everything else on the position servo. Both
+        switches are bumpless: into torque control the gravity compensation takes over the load the
+        motors held; out of it the position servo starts where the arm is."""
+        want = str(self.config["control"].get("force_law", "admittance")) == "impedance" \
+            and bool(self._force_axes(self.motion)) and not self.fault
+        if want == self._torque:
+            return
+        if want:
+            # pybullet's joint motors must be switched off (zero force) before torques act alone
+            self.p.setJointMotorControlArray(self.arm, self.joints, pybullet.VELOCITY_CONTROL,
+                                             forces=[0.0] * len(self.joints))
+            self._torque = True
+            return
+        self._torque = False
+        self._force_integral = np.zeros(3)
+        self.q_target = self._q()
+        self._command_joints()
+        self._tcp_cache = None
+        here = self.tcp_frame()
+        self.setpoint = here
+        if self.motion.kind == "hold":
+            self.motion = _Motion("hold", here)
+
+    def _coc_setpoint(self) -> np.ndarray:
+        """The set-point of the centre of compliance now (world, m)."""
+        return (frame_matrix(self.setpoint) @ frame_matrix(self.motion.coc))[:3, 3]
+
+    def _track_free_axes(self, sp: Frame, m: _Motion) -> Frame:
+        """Under torque control the force-controlled axes (free, with a commanded force) have no
+        position set-point: the set-point's centre of compliance follows the measured one along
+        them (so that it is where the arm is when the position servo takes over again). A free
+        axis without a force keeps the admittance law's set-point (``_hybrid``), held by the spring."""
+        R = frame_matrix(m.cf)[:3, :3]
+        free = np.zeros(3)
+        free[self._force_axes(m)] = 1.0
+        tcp = frame_matrix(self.tcp_frame())
+        coc = frame_matrix(m.coc)
+        c_meas = (tcp @ coc)[:3, 3]
+        c_sp = (frame_matrix(sp) @ coc)[:3, 3]
+        d = R @ (free * (R.T @ (c_meas - c_sp)))
+        return sp.translated((float(d[0]), float(d[1]), float(d[2])))
+
+    def _impedance(self, sp_from: np.ndarray, frac: float) -> None:
+        """One physics step of the force-control law (docs/simulation.md): joint torques
+        ``tau = g(q, q') + J_c^T F + J_r^T M - D_n q'`` with g the arm's gravity and Coriolis torques
+        (``calculateInverseDynamics``), J_c the Jacobian of the centre of compliance c, and in
+        the compliance frame R: along a force-controlled axis (free, with a commanded force w_i)
+        ``F_i = w_i + I_i - D_f v_i``
+        (``I_i`` the integral of ``force_integral_gain`` x the filtered force error) once the tool
+        presses with at least half of ``w_i``, before that ``F_i = -D_a (v_i - v_approach)``
+        (a guarded approach at ``max_force_speed``); along the other axes (a free one without a
+        force among them: its set-point moves by the admittance law) a Cartesian spring and
+        damper toward the set-point (interpolated across the control step), and about c
+        a rotational one toward the set-point's orientation (which free rotational axes turn by
+        the admittance law of ``_hybrid``)."""
+        p = self.p
+        ctl = self.config["control"]
+        m = self.motion
+        movable = self.joints + self.finger
+        states = p.getJointStates(self.arm, movable)
+        q = [float(st[0]) for st in states]
+        qd = [float(st[1]) for st in states]
+        zero = [0.0] * len(movable)
+        n = len(self.joints)
+        gravity = np.asarray(p.calculateInverseDynamics(self.arm, q, qd, zero))[:n]
+        ls = p.getLinkState(self.arm, self.tcp_link, computeLinkVelocity=True, computeForwardKinematics=True)
+        T = _matrix(ls[4], ls[5])
+        v_tcp, w = np.asarray(ls[6], float), np.asarray(ls[7], float)
+        jt, jr = p.calculateJacobian(self.arm, self.tcp_link, [0.0, 0.0, 0.0], q, zero, zero)
+        Jt, Jr = np.asarray(jt)[:, :n], np.asarray(jr)[:, :n]
+        if self.tool_offset is not None:
+            T = T @ self.tool_offset
+        C = T @ frame_matrix(m.coc)
+        r = C[:3, 3] - np.asarray(ls[4], float)
+        Jc = Jt - _skew(r) @ Jr  # the velocity of c: v + w x r
+        v = v_tcp + _cross(w, r)
+        R = frame_matrix(m.cf)[:3, :3]
+        target = frame_matrix(self.setpoint) @ frame_matrix(m.coc)
+        c_sp = sp_from + frac * (target[:3, 3] - sp_from)
+        v_sp = (target[:3, 3] - sp_from) / self.dt
+        # the contact force now (filtered, the sensor less its load), as the tool applies it, in R
+        load_f, _, _ = self._load()
+        applied = R.T @ (self._filter[:3] + load_f)
+        wrench = list(m.wrench) + [0.0] * (6 - len(m.wrench))
+        e = R.T @ (c_sp - C[:3, 3])
+        vel = R.T @ v
+        vel_sp = R.T @ v_sp
+        k, d = float(ctl["impedance_stiffness"]), float(ctl["impedance_damping"])
+        F = np.zeros(3)
+        integral = R.T @ self._force_integral
+        limit = float(ctl["max_force_speed"])
+        forced = self._force_axes(m)
+        for i in range(3):
+            if i not in forced:
+                F[i] = k * e[i] + d * (vel_sp[i] - vel[i])
+                integral[i] = 0.0
+            elif applied[i] * np.sign(wrench[i]) < 0.5 * abs(wrench[i]):
+                F[i] = -float(ctl["approach_damping"]) * (vel[i] - float(np.sign(wrench[i])) * limit)
+            else:
+                integral[i] += float(ctl["force_integral_gain"]) * (wrench[i] - applied[i]) * self.time_step
+                F[i] = wrench[i] + integral[i] - float(ctl["force_damping"]) * vel[i]
+        self._force_integral = R @ integral
+        F_world = R @ F
+        if self.held is not None:
+            F_world[2] += self.held.mass * GRAVITY  # the held part's weight (not in the arm's model)
+        Rerr = target[:3, :3] @ C[:3, :3].T
+        er = R.T @ _rotation_vector(Rerr)
+        wl = R.T @ w
+        kr, dr = float(ctl["impedance_rot_stiffness"]), float(ctl["impedance_rot_damping"])
+        # the orientation is the set-point's: free rotational axes turn it by the admittance law (_hybrid)
+        M = kr * er - dr * wl
+        tau = gravity + Jc.T @ F_world + Jr.T @ (R @ M) - float(ctl["null_damping"]) * np.asarray(qd[:n])
+        tau = np.clip(tau, -self._effort, self._effort)
+        p.setJointMotorControlArray(self.arm, self.joints, pybullet.TORQUE_CONTROL, forces=tau.tolist())
+
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """a × b of two 3-vectors (numpy's cross costs ten times as much for one pair)."""
     return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
+def _skew(a: np.ndarray) -> np.ndarray:
+    """The matrix of a x (.)."""
+    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+
+
+def _rotation_vector(R: np.ndarray) -> np.ndarray:
+    """The rotation vector (axis x angle, rad) of a rotation matrix."""
+    angle = math.acos(max(-1.0, min(1.0, (float(np.trace(R)) - 1.0) / 2.0)))
+    if angle < 1e-12:
+        return np.zeros(3)
+    axis = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    s = math.sin(angle)
+    if s < 1e-9:  # a half turn: the axis from the symmetric part
+        axis = np.sqrt(np.maximum(np.diag(R) + 1.0, 0.0) / 2.0)
+        return axis * angle
+    return axis / (2.0 * s) * angle
 
 
 def _outward(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
