@@ -86,6 +86,12 @@ class ModelSet:
         """
         file = Path(path)
         shown = str(path)
+        if prune is None:
+            # loaded whole before and unchanged on disk since: the same checks would pass
+            # again, and the loaded model is what they would return
+            again = self._unchanged_root(file, expected)
+            if again is not None:
+                return again
         tree = _parse_xml(file, shown)
         partial = bool(prune(tree)) if prune is not None else False
         from highlap_mde.model.structure import check_structure
@@ -114,6 +120,7 @@ class ModelSet:
         root = resource.contents[0]
         if isinstance(resource, ModelResource):
             resource.partial = partial
+            resource.file_stat = _stat_key(file)
             resource.shown_file = shown
             resource.element_lines = _element_lines(root, tree.getroot())
         unresolved = list(_unresolved(root))
@@ -124,6 +131,24 @@ class ModelSet:
             diags = [Diagnostic(d.file, d.line, d.severity, d.message, d.path) for d in diags]
             raise ValidationError(f"{shown}: unresolved references", shown, diags[0].line,
                                   diagnostics=diags)
+        return root
+
+    def _unchanged_root(self, file: Path, expected: str | None) -> Any:
+        """The root of ``file`` when this set loaded it whole, the file has not changed
+        since (size and modification time) and the root is of the ``expected`` class;
+        else None (the caller loads and checks it)."""
+        try:
+            existing = self.rset.resources.get(URI(str(file.resolve())).normalize())
+        except OSError:
+            return None
+        if not isinstance(existing, ModelResource) or not existing.contents or existing.partial:
+            return None
+        if existing.file_stat is None or existing.file_stat != _stat_key(file):
+            return None
+        root = existing.contents[0]
+        eclass = root.eClass
+        if expected is not None and f"{eclass.ePackage.name}.{eclass.name}" != expected:
+            return None
         return root
 
     def save(self, root: Any, path: str | os.PathLike[str]) -> Path:
@@ -173,6 +198,15 @@ class _ModelURI(URI):
             stream.close()
 
 
+def _stat_key(file: Path) -> tuple[int, int] | None:
+    """(size, modification time in ns) of a file, None when it cannot be read."""
+    try:
+        st = file.stat()
+    except OSError:
+        return None
+    return st.st_size, st.st_mtime_ns
+
+
 class ModelResource(XMIResource):
     """The XMI resource of a :class:`ModelSet` (its factory for ``.xmi`` files).
 
@@ -190,6 +224,8 @@ class ModelResource(XMIResource):
         self.element_lines: dict[int, int] | None = None
         #: loaded with elements left out (:meth:`ModelSet.load` with ``prune``)
         self.partial = False
+        #: (size, modification time) of the file when :meth:`ModelSet.load` read it
+        self.file_stat: tuple[int, int] | None = None
 
 
 class _TreeURI(_ModelURI):
