@@ -22,7 +22,9 @@ Every loaded element remembers the line where its XMI element starts
 
 from __future__ import annotations
 
+import contextlib
 import copy
+import gc
 import io
 import math
 import os
@@ -43,6 +45,7 @@ from highlap_mde.model.metamodel import Metamodel, ecore_file, metamodel
 from highlap_mde.model.pyecore_adapter import feature_values, proxy_href, real, set_xmi_id, xmi_id
 
 __all__ = [
+    "collector_paused",
     "ModelSet",
     "ModelResource",
     "load",
@@ -62,6 +65,22 @@ XSI_NS = "http://www.w3.org/2001/XMLSchema-instance"
 
 _ID_ATTRS = ("name", "label")
 _SAFE_ID = re.compile(r"[^A-Za-z0-9_.\-]+")
+
+
+@contextlib.contextmanager
+def collector_paused() -> Iterator[None]:
+    """Python's cyclic garbage collector waits while the block runs (and runs as before
+    afterwards; nested blocks are fine). For code that makes tens of thousands of live
+    objects, such as a pyecore model (whose elements and value lists hold each other):
+    the collections it would trigger walk every object, young and old, and free nothing."""
+    paused = gc.isenabled()
+    if paused:
+        gc.disable()
+    try:
+        yield
+    finally:
+        if paused:
+            gc.enable()
 
 
 class ModelSet:
@@ -106,15 +125,8 @@ class ModelSet:
         if existing is not None and existing.contents:
             return existing.contents[0]
         try:
-            if partial:
-                resource = self.rset.create_resource(_TreeURI(uri.plain, tree))
-                try:
-                    resource.load()
-                except Exception:
-                    self.rset.remove_resource(resource)
-                    raise
-            else:
-                resource = self.rset.get_resource(uri)
+            with collector_paused():
+                resource = self._read(uri, tree, partial)
         except Exception as exc:  # pyecore raises bare exceptions: locate and wrap them
             raise ModelError(f"cannot load the model: {exc}", shown) from exc
         root = resource.contents[0]
@@ -132,6 +144,18 @@ class ModelSet:
             raise ValidationError(f"{shown}: unresolved references", shown, diags[0].line,
                                   diagnostics=diags)
         return root
+
+    def _read(self, uri: URI, tree: Any, partial: bool) -> Any:
+        """The resource of ``uri`` read (from the pruned ``tree`` when ``partial``)."""
+        if partial:
+            resource = self.rset.create_resource(_TreeURI(uri.plain, tree))
+            try:
+                resource.load()
+            except Exception:
+                self.rset.remove_resource(resource)
+                raise
+            return resource
+        return self.rset.get_resource(uri)
 
     def _unchanged_root(self, file: Path, expected: str | None) -> Any:
         """The root of ``file`` when this set loaded it whole, the file has not changed

@@ -29,6 +29,7 @@ import numpy as np
 
 from highlap_mde.errors import PlanningError
 from highlap_mde.model.metamodel import metamodel
+from highlap_mde.model.resource import collector_paused
 from highlap_mde.planning.costs import CRITERIA
 from highlap_mde.planning.liaison import bits
 
@@ -52,6 +53,11 @@ def fig6_ssr(ssr: Any) -> str:
 
 def to_model(result: Any, assembly: Any, name: str | None = None) -> Any:
     """The ``andor.AndOrGraph`` of a planner result (see the module docstring)."""
+    with collector_paused():  # every element made is kept: a collection would find nothing
+        return _to_model(result, assembly, name)
+
+
+def _to_model(result: Any, assembly: Any, name: str | None) -> Any:
     mm = metamodel()
     A = mm.andor
     Node, Orientation, Hyperarc, CostTerms = A.Node, A.Orientation, A.Hyperarc, A.CostTerms

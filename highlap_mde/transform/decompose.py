@@ -43,7 +43,7 @@ from highlap_mde.errors import Diagnostic, TransformError
 from highlap_mde.geometry.polygon import orthonormal_to
 from highlap_mde.model import frames
 from highlap_mde.model.metamodel import metamodel
-from highlap_mde.model.resource import location
+from highlap_mde.model.resource import collector_paused, location
 from highlap_mde.runtime.vocabulary import COMPUTED_FRAMES, STATE_LITERALS, TOOL_KINDS
 from highlap_mde.transform.classify import TYPE_NAMES, TransformWarning, oriented_ssr, real
 from highlap_mde.transform.expressions import comparisons, copy_condition
@@ -685,6 +685,11 @@ def decompose(program: Any, library: Any = None, *, diagnostics: list[Diagnostic
     Warnings (a part wider than the jaws, an unknown name in a condition) go to
     ``diagnostics`` when given, else are issued as :class:`TransformWarning`.
     """
+    with collector_paused():  # the primitives and conditions made are all kept
+        return _decompose(program, library, diagnostics)
+
+
+def _decompose(program: Any, library: Any, diagnostics: list[Diagnostic] | None) -> Any:
     mm = metamodel()
     if library is None:
         library = load_library()
