@@ -15,7 +15,10 @@ assembled pose. Prints one line per run and the counts; ``--json`` prints the re
 ``seeds``, ``succeeded``, ``succeeded_without_locate``, the noise, and per run the
 failing task, primitive, status and condition.
 
-    python bench/sim_noise.py [--seeds 20] [--noise 2,2] [--locate-noise 0.2] [--json]
+``--jobs N`` runs N of the runs at a time, each in its own process (a pybullet
+client per process; default 1). The record is the same for any N, in seed order.
+
+    python bench/sim_noise.py [--seeds 20] [--noise 2,2] [--locate-noise 0.2] [--jobs 1] [--json]
                               [--out bench/sim_noise.json]
 """
 
@@ -23,9 +26,11 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import tempfile
 import time
+from concurrent.futures import Future, ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -66,6 +71,19 @@ def _run(program: Path, seed: int, mm: float, deg: float, locate_mm: float) -> d
             "wall_seconds": round(time.perf_counter() - started, 1)}
 
 
+def _report(key: str, run: dict[str, Any], runs: dict[str, list[dict[str, Any]]], quiet: bool) -> None:
+    """Keep ``run`` under ``key`` and, unless ``quiet``, print its line."""
+    runs[key].append(run)
+    if quiet:
+        return
+    f = run["failure"]
+    why = "" if run["ok"] else (f" {f['task']} '{f['primitive']}' {f['status']}: "
+                                f"{f['condition'] or f['message']}" if f else "")
+    print(f"seed {run['seed']:2d} {key:15s} {'ok  ' if run['ok'] else 'FAIL'} "
+          f"{run['tasks_ok']}/9 tasks, worst {run['worst_position_error_mm']} mm, "
+          f"{run['search_steps']} search steps, {run['wall_seconds']} s{why}", flush=True)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seeds", type=int, default=20, help="number of seeds (0, 1, ...)")
@@ -73,39 +91,44 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--locate-noise", type=float, default=0.2, help="camera position noise (mm, std dev)")
     parser.add_argument("--without-locate", action=argparse.BooleanOptionalAction, default=True,
                         help="also run the library without LocateObject (default: yes)")
+    parser.add_argument("--jobs", type=int, default=1, help="runs at a time, each in its own process")
     parser.add_argument("--json", action="store_true", help="print one JSON document")
     parser.add_argument("--out", default=str(Path(__file__).with_name("sim_noise.json")), help="JSON file written")
     args = parser.parse_args(argv)
     mm, deg = (float(v) for v in args.noise.split(","))
+    if args.jobs < 1:
+        parser.error("--jobs is at least 1")
     runs: dict[str, list[dict[str, Any]]] = {"with_locate": [], "without_locate": []}
+    started = time.perf_counter()
     with tempfile.TemporaryDirectory() as work:
         programs = {"with_locate": PROGRAM}
         if args.without_locate:
             programs["without_locate"] = _paper_program(Path(work))
-        for seed in range(args.seeds):
-            for key, program in programs.items():
-                run = _run(program, seed, mm, deg, args.locate_noise)
-                runs[key].append(run)
-                if not args.json:
-                    f = run["failure"]
-                    why = "" if run["ok"] else (f" {f['task']} '{f['primitive']}' {f['status']}: "
-                                                f"{f['condition'] or f['message']}" if f else "")
-                    print(f"seed {seed:2d} {key:15s} {'ok  ' if run['ok'] else 'FAIL'} "
-                          f"{run['tasks_ok']}/9 tasks, worst {run['worst_position_error_mm']} mm, "
-                          f"{run['search_steps']} search steps, {run['wall_seconds']} s{why}", flush=True)
+        jobs = [(seed, key, program) for seed in range(args.seeds) for key, program in programs.items()]
+        if args.jobs == 1:
+            for seed, key, program in jobs:
+                _report(key, _run(program, seed, mm, deg, args.locate_noise), runs, args.json)
+        else:
+            with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+                futures: list[tuple[str, Future[dict[str, Any]]]] = [
+                    (key, pool.submit(_run, program, seed, mm, deg, args.locate_noise)) for seed, key, program in jobs]
+                for key, future in futures:
+                    _report(key, future.result(), runs, args.json)
+    wall = round(time.perf_counter() - started, 1)
     record = {
         "seeds": args.seeds, "noise_mm": mm, "noise_deg": deg, "locate_noise_mm": args.locate_noise,
         "succeeded": sum(1 for r in runs["with_locate"] if r["ok"]),
         "succeeded_without_locate": (sum(1 for r in runs["without_locate"] if r["ok"])
                                      if args.without_locate else None),
-        "runs": runs, "machine": "shared 2-core machine (other jobs running)",
+        "runs": runs, "jobs": args.jobs, "wall_seconds": wall,
+        "machine": f"shared {os.cpu_count()}-core machine (other jobs running)",
     }
     Path(args.out).write_text(json.dumps(record, indent=1) + "\n", encoding="utf-8")
     if args.json:
         print(json.dumps(record, indent=1))
     else:
         print(f"{record['succeeded']}/{args.seeds} seeds assembled the product with LocateObject, "
-              f"{record['succeeded_without_locate']}/{args.seeds} without")
+              f"{record['succeeded_without_locate']}/{args.seeds} without ({wall} s wall, {args.jobs} jobs)")
     return 0
 
 
