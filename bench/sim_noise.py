@@ -30,7 +30,7 @@ import os
 import sys
 import tempfile
 import time
-from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
@@ -110,10 +110,12 @@ def main(argv: list[str] | None = None) -> int:
                 _report(key, _run(program, seed, mm, deg, args.locate_noise), runs, args.json)
         else:
             with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-                futures: list[tuple[str, Future[dict[str, Any]]]] = [
-                    (key, pool.submit(_run, program, seed, mm, deg, args.locate_noise)) for seed, key, program in jobs]
-                for key, future in futures:
-                    _report(key, future.result(), runs, args.json)
+                futures: dict[Future[dict[str, Any]], str] = {
+                    pool.submit(_run, program, seed, mm, deg, args.locate_noise): key for seed, key, program in jobs}
+                for future in as_completed(futures):  # printed as they end, kept in seed order below
+                    _report(futures[future], future.result(), runs, args.json)
+            for key in runs:
+                runs[key].sort(key=lambda r: int(r["seed"]))
     wall = round(time.perf_counter() - started, 1)
     record = {
         "seeds": args.seeds, "noise_mm": mm, "noise_deg": deg, "locate_noise_mm": args.locate_noise,
