@@ -64,6 +64,20 @@ def test_search_loop_finds_an_offset_hole() -> None:
     assert labels.count("Transfer depart hole to next hole position") == 1
 
 
+def test_the_search_shifts_the_guarded_approach_target_beyond_the_seat() -> None:
+    # the shipped library's approach aims guard_overtravel past the seat (assembly_guard): while
+    # the search runs that target moves with the offset, else every approach ends where the
+    # unshifted hole is and the search never reaches an offset hole
+    guard = FRAMES["assembly"].translated((0.0, 0.0, -0.005))
+    task = peg_in_hole()
+    prims = tuple(dataclasses.replace(p, action=Move("assembly_guard", guard, 0.01))
+                  if p.label == "Transfer approach hole to hole" else p for p in task.primitives)
+    task = dataclasses.replace(task, primitives=prims, frames={**task.frames, "assembly_guard": guard})
+    report = run_task(KinematicRobot(hole_offset=(0.0015, 0.0, 0.0)), task)
+    assert report.ok, report.message
+    assert report.labels.count("Transfer depart hole to next hole position") == 1
+
+
 def test_search_exhausted_when_the_hole_is_outside_the_search_area() -> None:
     report = run_task(KinematicRobot(hole_offset=(0.02, 0.0, 0.0)), peg_in_hole())
     assert report.status == "search exhausted"

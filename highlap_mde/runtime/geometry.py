@@ -29,8 +29,10 @@ DEFAULTS: dict[str, float] = {
     "hole_topz": 0.0,
 }
 
-#: the frames shifted by the current offset while a search runs
-SEARCH_FRAMES = ("approach_hole_tilt", "hole", "assembly", "depart_hole_tilt")
+#: the frames shifted by the current offset while a search runs (the guarded approach's
+#: target ``assembly_guard`` among them: unshifted, every approach of the search converged on
+#: the unshifted hole, its contact within about a fifth of the offset from there)
+SEARCH_FRAMES = ("approach_hole_tilt", "hole", "assembly", "assembly_guard", "depart_hole_tilt")
 #: the frames that follow the part where LocateObject found it before the grasp
 GRASP_FRAMES = ("approach_grasp", "grasp", "depart_grasp")
 
