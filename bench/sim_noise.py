@@ -11,7 +11,10 @@ camera's position noise (standard deviation ``--locate-noise`` mm), twice:
   generated afresh: it grasps where the model says the part is.
 
 A run succeeds when every task is ok and every part lies within 1 mm and 1° of its
-assembled pose. Prints one line per run and the counts; ``--json`` prints the record:
+assembled pose, within the cycle-time bound ``--max-sim-seconds`` (300 s simulated, about
+3x the noise-free run's 94 s: a spiral search that has not found a hole 2 mm off after
+~60 points is stopped and the run counts as failed, status ``cycle_time``; without it one
+such run of the library without LocateObject searched for hours). Prints one line per run and the counts; ``--json`` prints the record:
 ``seeds``, ``succeeded``, ``succeeded_without_locate``, the noise, and per run the
 failing task, primitive, status and condition.
 
@@ -53,22 +56,48 @@ def _paper_program(work: Path) -> Path:
     return work / "generated" / "cranfield"
 
 
-def _run(program: Path, seed: int, mm: float, deg: float, locate_mm: float) -> dict[str, Any]:
+class _CycleTime(Exception):
+    """The run went past the bench's bound on simulated time."""
+
+
+def _run(program: Path, seed: int, mm: float, deg: float, locate_mm: float,
+         max_sim: float | None = None) -> dict[str, Any]:
     from highlap_mde.commands.simulate import simulate_program
     from highlap_mde.simreport import SimulationSettings
+    from highlap_mde.simreport.recorder import Activity
 
     settings = SimulationSettings(seed=seed, noise_mm=mm, noise_deg=deg, locate_noise_mm=locate_mm, plots=False,
                                   keyframes=False)
+    stopped: list[Activity] = []
+
+    def bound(a: Activity) -> None:
+        """Stop the run once its simulated time passes ``max_sim`` (s): the cycle-time bound."""
+        if max_sim is not None and a.time > max_sim and not stopped:
+            stopped.append(a)
+            raise _CycleTime(f"over {max_sim:g} s simulated")
+
+    started = time.perf_counter()
     with tempfile.TemporaryDirectory() as out:
-        started = time.perf_counter()
-        doc = simulate_program(program, Path(out), settings, assembly=str(EXAMPLE)).document
-    return {"seed": seed, "ok": doc["ok"], "failure": doc["failure"],
+        try:
+            doc = simulate_program(program, Path(out), settings, assembly=str(EXAMPLE), progress=bound).document
+        except _CycleTime:  # raised by the last progress call, after the program had ended past the bound
+            a = stopped[0]
+            doc = {"ok": False, "failure": None, "tasks": [], "parts": [], "sim_seconds": a.time,
+                   "peak_force": None, "real_time_factor": None}
+    failure = doc["failure"]
+    if stopped:  # the program ended in the bound's exception: say so instead of "the backend failed"
+        a = stopped[0]
+        failure = {"task": a.task, "primitive": a.command, "status": "cycle_time", "condition": "",
+                   "message": f"stopped by the bench after {max_sim:g} s simulated (the cycle-time bound) "
+                              f"in {a.task}, {a.command!r}"}
+    return {"seed": seed, "ok": doc["ok"] and not stopped, "failure": failure,
             "tasks_ok": sum(1 for t in doc["tasks"] if t["ok"]),
             "search_steps": sum(t["search_steps"] for t in doc["tasks"]),
+            "task_search_steps": {t["name"]: t["search_steps"] for t in doc["tasks"] if t["search_steps"]},
             "worst_position_error_mm": max((p["position_error_mm"] for p in doc["parts"]), default=None),
             "worst_angle_error_deg": max((p["angle_error_deg"] for p in doc["parts"]), default=None),
-            "peak_force": doc["peak_force"], "real_time_factor": doc["real_time_factor"],
-            "wall_seconds": round(time.perf_counter() - started, 1)}
+            "sim_seconds": doc["sim_seconds"], "peak_force": doc["peak_force"],
+            "real_time_factor": doc["real_time_factor"], "wall_seconds": round(time.perf_counter() - started, 1)}
 
 
 def _report(key: str, run: dict[str, Any], runs: dict[str, list[dict[str, Any]]], quiet: bool) -> None:
@@ -91,6 +120,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--locate-noise", type=float, default=0.2, help="camera position noise (mm, std dev)")
     parser.add_argument("--without-locate", action=argparse.BooleanOptionalAction, default=True,
                         help="also run the library without LocateObject (default: yes)")
+    parser.add_argument("--max-sim-seconds", type=float, default=300.0,
+                        help="cycle-time bound: a run not ended after this much simulated time (s) is stopped and "
+                             "counts as failed (0: no bound; the noise-free run takes 94 s)")
     parser.add_argument("--jobs", type=int, default=1, help="runs at a time, each in its own process")
     parser.add_argument("--json", action="store_true", help="print one JSON document")
     parser.add_argument("--out", default=str(Path(__file__).with_name("sim_noise.json")), help="JSON file written")
@@ -98,6 +130,7 @@ def main(argv: list[str] | None = None) -> int:
     mm, deg = (float(v) for v in args.noise.split(","))
     if args.jobs < 1:
         parser.error("--jobs is at least 1")
+    bound = args.max_sim_seconds if args.max_sim_seconds > 0 else None
     runs: dict[str, list[dict[str, Any]]] = {"with_locate": [], "without_locate": []}
     started = time.perf_counter()
     with tempfile.TemporaryDirectory() as work:
@@ -107,18 +140,18 @@ def main(argv: list[str] | None = None) -> int:
         jobs = [(seed, key, program) for seed in range(args.seeds) for key, program in programs.items()]
         if args.jobs == 1:
             for seed, key, program in jobs:
-                _report(key, _run(program, seed, mm, deg, args.locate_noise), runs, args.json)
+                _report(key, _run(program, seed, mm, deg, args.locate_noise, bound), runs, args.json)
         else:
             with ProcessPoolExecutor(max_workers=args.jobs) as pool:
                 futures: dict[Future[dict[str, Any]], str] = {
-                    pool.submit(_run, program, seed, mm, deg, args.locate_noise): key for seed, key, program in jobs}
+                    pool.submit(_run, program, seed, mm, deg, args.locate_noise, bound): key for seed, key, program in jobs}
                 for future in as_completed(futures):  # printed as they end, kept in seed order below
                     _report(futures[future], future.result(), runs, args.json)
             for key in runs:
                 runs[key].sort(key=lambda r: int(r["seed"]))
     wall = round(time.perf_counter() - started, 1)
     record = {
-        "seeds": args.seeds, "noise_mm": mm, "noise_deg": deg, "locate_noise_mm": args.locate_noise,
+        "seeds": args.seeds, "max_sim_seconds": bound, "noise_mm": mm, "noise_deg": deg, "locate_noise_mm": args.locate_noise,
         "succeeded": sum(1 for r in runs["with_locate"] if r["ok"]),
         "succeeded_without_locate": (sum(1 for r in runs["without_locate"] if r["ok"])
                                      if args.without_locate else None),
