@@ -133,38 +133,59 @@ def main(argv: list[str] | None = None) -> int:
     bound = args.max_sim_seconds if args.max_sim_seconds > 0 else None
     runs: dict[str, list[dict[str, Any]]] = {"with_locate": [], "without_locate": []}
     started = time.perf_counter()
+    out = Path(args.out)
+
+    def record(complete: bool) -> dict[str, Any]:
+        """The record of the runs ended so far (``complete`` once every run has ended)."""
+        for key in runs:
+            runs[key].sort(key=lambda r: int(r["seed"]))
+        return {
+            "seeds": args.seeds, "complete": complete, "max_sim_seconds": bound, "noise_mm": mm, "noise_deg": deg,
+            "locate_noise_mm": args.locate_noise,
+            "succeeded": sum(1 for r in runs["with_locate"] if r["ok"]),
+            "succeeded_without_locate": (sum(1 for r in runs["without_locate"] if r["ok"])
+                                         if args.without_locate else None),
+            "runs_ended": {key: len(v) for key, v in runs.items()},
+            "runs": runs, "jobs": args.jobs, "wall_seconds": round(time.perf_counter() - started, 1),
+            "machine": f"shared {os.cpu_count()}-core machine (other jobs running)",
+        }
+
+    def ended(key: str, run: dict[str, Any]) -> None:
+        _report(key, run, runs, args.json)
+        _write(out, record(False))  # after every run: an interrupted bench keeps what has ended
+
     with tempfile.TemporaryDirectory() as work:
         programs = {"with_locate": PROGRAM}
         if args.without_locate:
             programs["without_locate"] = _paper_program(Path(work))
-        jobs = [(seed, key, program) for seed in range(args.seeds) for key, program in programs.items()]
+        # every seed with LocateObject first (the figure the bench is for), then the comparison
+        jobs = [(seed, key, program) for key, program in programs.items() for seed in range(args.seeds)]
         if args.jobs == 1:
             for seed, key, program in jobs:
-                _report(key, _run(program, seed, mm, deg, args.locate_noise, bound), runs, args.json)
+                ended(key, _run(program, seed, mm, deg, args.locate_noise, bound))
         else:
             with ProcessPoolExecutor(max_workers=args.jobs) as pool:
                 futures: dict[Future[dict[str, Any]], str] = {
-                    pool.submit(_run, program, seed, mm, deg, args.locate_noise, bound): key for seed, key, program in jobs}
-                for future in as_completed(futures):  # printed as they end, kept in seed order below
-                    _report(futures[future], future.result(), runs, args.json)
-            for key in runs:
-                runs[key].sort(key=lambda r: int(r["seed"]))
-    wall = round(time.perf_counter() - started, 1)
-    record = {
-        "seeds": args.seeds, "max_sim_seconds": bound, "noise_mm": mm, "noise_deg": deg, "locate_noise_mm": args.locate_noise,
-        "succeeded": sum(1 for r in runs["with_locate"] if r["ok"]),
-        "succeeded_without_locate": (sum(1 for r in runs["without_locate"] if r["ok"])
-                                     if args.without_locate else None),
-        "runs": runs, "jobs": args.jobs, "wall_seconds": wall,
-        "machine": f"shared {os.cpu_count()}-core machine (other jobs running)",
-    }
-    Path(args.out).write_text(json.dumps(record, indent=1) + "\n", encoding="utf-8")
+                    pool.submit(_run, program, seed, mm, deg, args.locate_noise, bound): key
+                    for seed, key, program in jobs}
+                for future in as_completed(futures):  # printed as they end, kept in seed order
+                    ended(futures[future], future.result())
+    final = record(True)
+    _write(out, final)
     if args.json:
-        print(json.dumps(record, indent=1))
+        print(json.dumps(final, indent=1))
     else:
-        print(f"{record['succeeded']}/{args.seeds} seeds assembled the product with LocateObject, "
-              f"{record['succeeded_without_locate']}/{args.seeds} without ({wall} s wall, {args.jobs} jobs)")
+        print(f"{final['succeeded']}/{args.seeds} seeds assembled the product with LocateObject, "
+              f"{final['succeeded_without_locate']}/{args.seeds} without ({final['wall_seconds']} s wall, "
+              f"{args.jobs} jobs)")
     return 0
+
+
+def _write(path: Path, record: dict[str, Any]) -> None:
+    """Write ``record`` to ``path`` whole (a temporary file renamed over it)."""
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(record, indent=1) + "\n", encoding="utf-8")
+    os.replace(tmp, path)
 
 
 if __name__ == "__main__":

@@ -771,7 +771,13 @@ class Workcell:
 
     def locate_object(self, name: str) -> Frame | None:
         """The camera's measurement of part ``name``'s base frame (world), with the
-        configured Gaussian noise; None when it is outside the image or occluded."""
+        configured Gaussian noise; None when it is outside the image or occluded.
+
+        A part lying on a support (not held) is measured as a camera calibrated to the
+        supply plane measures it: its position in the horizontal plane and its turn about
+        the vertical, with the noise in that plane and about the vertical; its height and
+        tilt are those of the plane it rests on (a part at rest there can only have moved
+        in the plane). A held part is measured in 3-D (noise along every axis)."""
         self._readings = None
         self.motion = _Motion("hold", self.setpoint)
         if name not in self.states:
@@ -785,8 +791,10 @@ class Workcell:
         if not self._visible(s, centre[:3]):
             return None
         noisy = M.copy()
-        noisy[:3, 3] += self.rng.normal(0.0, float(cam["noise_position"]), 3)
-        axis = self.rng.normal(0.0, 1.0, 3)
+        planar = self.held is not s  # at rest on a support: measured in the horizontal plane
+        axes = 2 if planar else 3
+        noisy[:axes, 3] += self.rng.normal(0.0, float(cam["noise_position"]), axes)
+        axis = np.array([0.0, 0.0, 1.0]) if planar else self.rng.normal(0.0, 1.0, 3)
         angle = self.rng.normal(0.0, float(cam["noise_angle"]))
         if np.linalg.norm(axis) > 0 and angle != 0.0:
             noisy[:3, :3] = axis_angle_matrix(axis / np.linalg.norm(axis), angle) @ noisy[:3, :3]
