@@ -86,7 +86,7 @@ def _names(node: Any) -> list[str]:
 
 def run(args: argparse.Namespace, log: Log) -> Outcome:
     from highlap_mde.geometry.contacts import write_contacts
-    from highlap_mde.geometry.validation import has_errors, validate
+    from highlap_mde.geometry.validation import has_errors, validate_in_child
     from highlap_mde.model.resource import ModelSet, write_atomic
     from highlap_mde.planning import PlanOptions, plan_with_result
     from highlap_mde.transform.report import plan_step_text
@@ -96,12 +96,18 @@ def run(args: argparse.Namespace, log: Log) -> Outcome:
     if args.k_best < 1:
         raise PlanningError("--k-best must be at least 1")
     models = ModelSet()
-    diagnostics = validate(model, models)
-    if has_errors(diagnostics):
-        errors = [d for d in diagnostics if d.severity == "error"]
-        raise ValidationError(f"{model}: {len(errors)} error(s); nothing was written", str(model),
-                              errors[0].line, diagnostics=diagnostics)
-    assembly = models.load(model, expected="assembly.Assembly")
+    # the model's checks run in a child process while this one plans (where a child can
+    # be forked); their errors come first, as if they had run before the planning, and
+    # before any file is written
+    pending = validate_in_child(model, models)
+
+    def valid() -> None:
+        diagnostics = pending()
+        if has_errors(diagnostics):
+            errors = [d for d in diagnostics if d.severity == "error"]
+            raise ValidationError(f"{model}: {len(errors)} error(s); nothing was written", str(model),
+                                  errors[0].line, diagnostics=diagnostics)
+
     name = model_name(model)
     out = output_dir(model, args.output)
     t0 = time.perf_counter()
@@ -110,10 +116,16 @@ def run(args: argparse.Namespace, log: Log) -> Outcome:
     options = PlanOptions(connectivity_only=args.connectivity_only, weights=weights or None, k_best=args.k_best,
                           progress=progress, best_only=best_only)
     try:
-        graph, result = plan_with_result(assembly, options)
-    finally:
-        if progress is not None:
-            progress.done()
+        try:
+            assembly = models.load(model, expected="assembly.Assembly")
+            graph, result = plan_with_result(assembly, options)
+        finally:
+            if progress is not None:
+                progress.done()
+    except BaseException:
+        valid()  # an invalid model is reported as such, not by what planning it then met
+        raise
+    valid()
     seconds = time.perf_counter() - t0
     if not graph.plans:
         raise PlanningError(f"{model}: no feasible assembly plan: the AND/OR graph has {len(graph.nodes)} nodes "

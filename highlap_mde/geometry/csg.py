@@ -52,6 +52,7 @@ import numpy as np
 import trimesh
 from manifold3d import Manifold, Mesh64
 
+from highlap_mde._fork import note_native_threads
 from highlap_mde.errors import ModelError
 from highlap_mde.model.frames import rigidity_error, to_matrix
 from highlap_mde.model.resource import location
@@ -109,6 +110,7 @@ def _vertices(m: Manifold) -> np.ndarray:
 
 def to_manifold(mesh: trimesh.Trimesh) -> Manifold:
     """A closed trimesh as a manifold3d solid; an empty Manifold when it is not closed."""
+    note_native_threads()
     verts = np.ascontiguousarray(mesh.vertices, dtype=np.float64)
     faces = np.ascontiguousarray(mesh.faces, dtype=np.uint64)
     return Manifold(Mesh64(vert_properties=verts, tri_verts=faces))
@@ -176,6 +178,7 @@ def _extrude(poly: np.ndarray, u: np.ndarray, v: np.ndarray, d: np.ndarray, lo: 
     """The right prism over a convex polygon given counter-clockwise in (u, v)
     coordinates (u x v = d), from lo to hi along d; built in double precision
     (manifold3d's cross sections round to a fixed grid). Empty if degenerate."""
+    note_native_threads()
     base = np.outer(poly[:, 0], u) + np.outer(poly[:, 1], v)
     verts = np.vstack([base + lo * d, base + hi * d])
     return Manifold(Mesh64(vert_properties=np.ascontiguousarray(verts, dtype=np.float64),
@@ -206,6 +209,7 @@ class _Built:
 
 
 def _build(solid: Any, parent: np.ndarray, positive: bool, base_dir: Path | None) -> _Built:
+    note_native_threads()  # the kernel's first operation starts its worker thread
     if solid is None:
         raise ModelError("a solid is missing (a component or boolean operand has none)")
     M = parent @ _frame_matrix(solid)

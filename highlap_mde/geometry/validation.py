@@ -23,19 +23,21 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 import trimesh
 from trimesh.triangles import closest_point
 
+from highlap_mde._fork import in_child
 from highlap_mde.errors import Diagnostic, HighlapError
 from highlap_mde.geometry.csg import component_mesh
 from highlap_mde.model import frames
 from highlap_mde.model.resource import ModelSet, location
 from highlap_mde.model.semantics import ANGLE_TOLERANCE, SURFACE_TOLERANCE, check_semantics, meshable
 
-__all__ = ["validate", "has_errors", "check_model", "check_on_solid"]
+__all__ = ["validate", "validate_in_child", "has_errors", "check_model", "check_on_solid"]
 
 
 def validate(path: str | os.PathLike[str], models: ModelSet | None = None) -> list[Diagnostic]:
@@ -47,6 +49,19 @@ def validate(path: str | os.PathLike[str], models: ModelSet | None = None) -> li
     except HighlapError as exc:
         return exc.as_diagnostics()
     return check_model(root)
+
+
+def validate_in_child(path: str | os.PathLike[str], models: ModelSet) -> Callable[[], list[Diagnostic]]:
+    """:func:`validate` with the checks of the loaded model (:func:`check_model`) run in a
+    forked child process while the caller goes on (:func:`highlap_mde._fork.in_child`;
+    in the caller itself where no child can be forked): the returned function waits for
+    the same diagnostics. The model is loaded here, into ``models``, first."""
+    try:
+        root = models.load(path)
+    except HighlapError as exc:
+        found = exc.as_diagnostics()
+        return lambda: found
+    return in_child(check_model, root)
 
 
 def has_errors(diagnostics: list[Diagnostic]) -> bool:

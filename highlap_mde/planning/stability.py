@@ -42,6 +42,7 @@ from typing import Any, cast
 import highspy
 import numpy as np
 
+from highlap_mde._fork import note_native_threads
 from highlap_mde.geometry.polygon import cross, perpendicular_basis
 
 __all__ = ["Body", "ContactPoint", "ContactArrays", "Equilibrium", "StabilityResult", "DIRECTIONS", "equilibrium", "classify"]
@@ -137,6 +138,7 @@ def _quiet_highs() -> highspy.Highs:
     before any option can be set, and HiGHS then writes its banner to the process's
     standard output, which would corrupt ``highlap plan --json``: the instance is made
     with file descriptor 1 pointed at the null device."""
+    note_native_threads()  # HiGHS starts a worker thread when it first solves
     sys.stdout.flush()
     saved = os.dup(1)
     try:

@@ -1,0 +1,83 @@
+"""Work done in a forked child process while the caller goes on (POSIX), in a fresh process only.
+
+:func:`in_child` starts ``fn(*args)`` in a child made by ``os.fork`` and returns a function
+that waits for the child's result. The child gets a copy of the caller's memory (the
+loaded model) and sends its result back pickled through a pipe; it shares nothing else.
+
+A child is forked only while no native library with worker threads has started in this
+process: the CSG kernel (manifold3d) and HiGHS start a worker thread on their first use,
+and a child forked after that would inherit their state without the threads (a child
+that then meshes a solid could wait for them forever). Their first use calls
+:func:`note_native_threads`. Otherwise, where there is no ``os.fork``, or when the child
+fails in any way (an exception, a result that does not pickle, a crash), the work runs in
+the caller when its result is asked for: the same result, the same exceptions, only not
+in parallel.
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+import sys
+import threading
+from collections.abc import Callable
+from typing import Any, TypeVar
+
+__all__ = ["in_child", "note_native_threads", "can_fork"]
+
+_T = TypeVar("_T")
+
+_native_threads = False
+
+
+def note_native_threads() -> None:
+    """Record that a library with worker threads has run in this process (no more forks)."""
+    global _native_threads
+    _native_threads = True
+
+
+def can_fork() -> bool:
+    """Whether :func:`in_child` forks now: POSIX, only the main thread, no native workers."""
+    return hasattr(os, "fork") and not _native_threads and threading.active_count() == 1
+
+
+def in_child(fn: Callable[..., _T], *args: Any) -> Callable[[], _T]:
+    """``fn(*args)`` started in a forked child (see the module notes); the returned function
+    waits for its result. Without a child, ``fn`` runs when the result is asked for."""
+    if not can_fork():
+        return lambda: fn(*args)
+    read_end, write_end = os.pipe()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    pid = os.fork()
+    if pid == 0:  # the child: compute, send, leave without running the caller's exit handlers
+        code = 1
+        try:
+            os.close(read_end)
+            try:
+                payload = pickle.dumps((True, fn(*args)), protocol=pickle.HIGHEST_PROTOCOL)
+            except BaseException:  # the caller runs fn itself and meets the exception there
+                payload = pickle.dumps((False, None))
+            with os.fdopen(write_end, "wb") as out:
+                out.write(payload)
+            code = 0
+        finally:
+            os._exit(code)
+    os.close(write_end)
+
+    def result() -> _T:
+        with os.fdopen(read_end, "rb") as pipe:
+            data = pipe.read()
+        _, status = os.waitpid(pid, 0)
+        reply: tuple[bool, Any] = (False, None)
+        if status == 0:
+            try:
+                reply = pickle.loads(data)
+            except Exception:  # a truncated or unreadable result: compute it here
+                pass
+        if not reply[0]:
+            return fn(*args)
+        out: _T = reply[1]
+        return out
+
+    return result

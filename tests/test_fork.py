@@ -1,0 +1,94 @@
+"""Work in a forked child (highlap_mde._fork): the same result or exception as in the caller.
+
+The fork path is taken in a fresh process only (no native worker threads yet), so these
+tests run their cases in new interpreters.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+from highlap_mde import _fork
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def _python(code: str, tmp_path: Path) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True, text=True,
+                          timeout=300, cwd=tmp_path)
+
+
+def test_a_child_returns_the_result_and_the_caller_reruns_a_failure(tmp_path: Path) -> None:
+    proc = _python("""
+        import json, os
+        from highlap_mde import _fork
+
+        def square(x):
+            return {"pid": os.getpid(), "value": x * x}
+
+        def fails(x):
+            raise KeyError(x)
+
+        forked = _fork.can_fork()
+        got = _fork.in_child(square, 7)()
+        pending = _fork.in_child(fails, "where")
+        try:
+            pending()
+        except KeyError as exc:
+            raised = repr(exc)
+        print(json.dumps({"forked": forked, "parent": os.getpid(), "got": got, "raised": raised}))
+    """, tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout)
+    assert out["forked"] is True
+    assert out["got"]["value"] == 49
+    assert out["got"]["pid"] != out["parent"]  # computed in the child
+    assert out["raised"] == "KeyError('where')"  # the caller ran it again and met the exception
+
+
+def test_no_fork_once_a_native_library_has_threads(tmp_path: Path) -> None:
+    proc = _python("""
+        import os
+        from highlap_mde import _fork
+        from highlap_mde.planning.stability import classify, Body, ContactPoint
+
+        before = _fork.can_fork()
+        bodies = [Body("a", 1.0, (0.0, 0.0, 0.0)), Body("b", 1.0, (0.0, 0.0, 0.01))]
+        classify(bodies, [ContactPoint(0, 1, (x, y, 0.0), (0.0, 0.0, 1.0), 0.3) for x in (-0.01, 0.01)
+                          for y in (-0.01, 0.01)])
+        pid = _fork.in_child(os.getpid)()
+        print(before, _fork.can_fork(), pid == os.getpid())
+    """, tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split() == ["True", "False", "True"]  # after HiGHS ran: in the caller
+
+
+def test_in_child_runs_in_the_caller_when_it_cannot_fork(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(_fork, "_native_threads", True)
+    calls = []
+    pending = _fork.in_child(lambda x: calls.append(x) or x + 1, 1)
+    assert calls == []  # not before the result is asked for
+    assert pending() == 2 and calls == [1]
+
+
+def test_plan_of_an_invalid_model_with_the_checks_in_a_child(tmp_path: Path) -> None:
+    """highlap plan as a fresh process (its checks forked): the located validation error,
+    nothing written."""
+    model = REPO / "tests" / "models" / "broken" / "feature_off_solid.assembly.xmi"
+    out = tmp_path / "out"
+    proc = subprocess.run([sys.executable, "-m", "highlap_mde.cli", "plan", "--json", str(model), "-o", str(out)],
+                          capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    assert proc.returncode == 1, proc.stderr
+    assert "Traceback" not in proc.stdout + proc.stderr
+    document = json.loads(proc.stdout)
+    assert document["ok"] is False
+    first = document["diagnostics"][0]
+    assert (first["line"], first["severity"]) == (11, "error")
+    assert "feature frame off the solid" in first["message"]
+    assert not out.exists()
