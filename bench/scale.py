@@ -17,7 +17,8 @@ stages and reports, per stage, wall seconds and the peak resident memory of that
 ``seconds`` is plan + write + classify + decompose; ``seconds_old_io`` the same with
 the old writer and reader.
 
-Each stage also gives ``cpu_seconds`` (this process's CPU time: on a shared machine the
+Each stage also gives ``cpu_seconds`` (the CPU time of this process and of the child
+processes it forked, the planner's stability analyses among them: on a shared machine the
 wall time also holds the time spent waiting for a core), and the record ``cpu_seconds``
 the CPU time of plan + write + classify + decompose.
 
@@ -98,12 +99,16 @@ def worker(family: str, n: int, mode: str, folder: Path, old_paths: bool = True)
     rec: dict[str, Any] = {"family": family, "n": n, "mode": mode, "finished": False, "stages": {}}
     stages = rec["stages"]
 
+    def cpu() -> float:  # this process and the children it forked and waited for (the planner's)
+        t = os.times()
+        return time.process_time() + t.children_user + t.children_system
+
     def stage(name: str, fn: Any) -> Any:
         _peak_reset()
-        t0, c0 = time.perf_counter(), time.process_time()
+        t0, c0 = time.perf_counter(), cpu()
         out = fn()
         stages[name] = {"seconds": round(time.perf_counter() - t0, 4), "peak_mib": _peak_mib(),
-                        "cpu_seconds": round(time.process_time() - c0, 4)}
+                        "cpu_seconds": round(cpu() - c0, 4)}
         return out
 
     imports = time.perf_counter() - t_import

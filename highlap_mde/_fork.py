@@ -4,14 +4,15 @@
 that waits for the child's result. The child gets a copy of the caller's memory (the
 loaded model) and sends its result back pickled through a pipe; it shares nothing else.
 
-A child is forked only while no native library with worker threads has started in this
-process: the CSG kernel (manifold3d) and HiGHS start a worker thread on their first use,
-and a child forked after that would inherit their state without the threads (a child
-that then meshes a solid could wait for them forever). Their first use calls
-:func:`note_native_threads`. Otherwise, where there is no ``os.fork``, or when the child
-fails in any way (an exception, a result that does not pickle, a crash), the work runs in
-the caller when its result is asked for: the same result, the same exceptions, only not
-in parallel.
+A child is forked only while no native library with worker threads that the child will
+use has started in this process: the CSG kernel (manifold3d) and HiGHS start a worker
+thread on their first use, and a child forked after that would inherit their state
+without the threads (a child that then meshes a solid could wait for them forever). Their
+first use calls :func:`note_native_threads`; a caller names the libraries its child uses
+(``uses``, by default both). Otherwise, where there is no ``os.fork``, while other Python
+threads run, or when the child fails in any way (an exception, a result that does not
+pickle, a crash), the work runs in the caller when its result is asked for: the same
+result, the same exceptions, only not in parallel.
 """
 
 from __future__ import annotations
@@ -23,28 +24,32 @@ import threading
 from collections.abc import Callable
 from typing import Any, TypeVar
 
-__all__ = ["in_child", "note_native_threads", "can_fork"]
+__all__ = ["in_child", "note_native_threads", "can_fork", "LIBRARIES"]
 
 _T = TypeVar("_T")
 
-_native_threads = False
+#: every library with worker threads, by the name :func:`note_native_threads` is given
+LIBRARIES = ("manifold3d", "highs")
+
+_started: set[str] = set()
 
 
-def note_native_threads() -> None:
-    """Record that a library with worker threads has run in this process (no more forks)."""
-    global _native_threads
-    _native_threads = True
+def note_native_threads(library: str) -> None:
+    """Record that ``library`` (one of :data:`LIBRARIES`) has run here and has its worker threads."""
+    _started.add(library)
 
 
-def can_fork() -> bool:
-    """Whether :func:`in_child` forks now: POSIX, only the main thread, no native workers."""
-    return hasattr(os, "fork") and not _native_threads and threading.active_count() == 1
+def can_fork(uses: tuple[str, ...] = LIBRARIES) -> bool:
+    """Whether :func:`in_child` forks now for a child that uses the libraries ``uses``:
+    POSIX, only the main Python thread, none of those libraries started."""
+    return hasattr(os, "fork") and threading.active_count() == 1 and not _started.intersection(uses)
 
 
-def in_child(fn: Callable[..., _T], *args: Any) -> Callable[[], _T]:
-    """``fn(*args)`` started in a forked child (see the module notes); the returned function
-    waits for its result. Without a child, ``fn`` runs when the result is asked for."""
-    if not can_fork():
+def in_child(fn: Callable[..., _T], *args: Any, uses: tuple[str, ...] = LIBRARIES) -> Callable[[], _T]:
+    """``fn(*args)`` started in a forked child (see the module notes) that uses the native
+    libraries ``uses``; the returned function waits for its result. Without a child, ``fn``
+    runs when the result is asked for."""
+    if not can_fork(uses):
         return lambda: fn(*args)
     read_end, write_end = os.pipe()
     sys.stdout.flush()

@@ -70,7 +70,8 @@ def test_no_fork_once_a_native_library_has_threads(tmp_path: Path) -> None:
 
 
 def test_in_child_runs_in_the_caller_when_it_cannot_fork(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(_fork, "_native_threads", True)
+    monkeypatch.setattr(_fork, "_started", {"highs"})
+    assert _fork.can_fork(("manifold3d",))  # a child that does not use HiGHS could still be forked
     calls = []
     pending = _fork.in_child(lambda x: calls.append(x) or x + 1, 1)
     assert calls == []  # not before the result is asked for
@@ -92,3 +93,30 @@ def test_plan_of_an_invalid_model_with_the_checks_in_a_child(tmp_path: Path) -> 
     assert (first["line"], first["severity"]) == (11, "error")
     assert "feature frame off the solid" in first["message"]
     assert not out.exists()
+
+
+def test_the_full_graph_with_half_its_stability_analyses_in_a_child(tmp_path: Path) -> None:
+    """A fresh process analyses every other node's stability in a forked child; planned
+    again in the same process (HiGHS started: no fork) the graph is the same, bit for bit."""
+    proc = _python(f"""
+        import json, sys, tempfile
+        from pathlib import Path
+        sys.path.insert(0, {str(REPO / "tests")!r})
+        from plan_fingerprints import fingerprint, plan_case
+        from highlap_mde.model.resource import ModelSet
+        from highlap_mde.planning import PlanOptions, plan_with_result
+
+        out = []
+        for k in range(2):
+            path = Path({str(REPO / "examples" / "cranfield" / "cranfield.assembly.xmi")!r})
+            graph, result = plan_with_result(ModelSet().load(path, expected="assembly.Assembly"), PlanOptions())
+            out.append([fingerprint(graph, Path(tempfile.mkdtemp()) / "cranfield.andor.xmi"),
+                        result.stats.get("stability_in_child", 0), result.stats["stability_analyses"],
+                        result.stats["lp_solves"]])
+        print(json.dumps(out))
+    """, tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    (forked, in_child, analyses, solves), (again, in_child_again, analyses_again, solves_again) = json.loads(proc.stdout)
+    assert in_child == analyses // 2 > 0 and in_child_again == 0
+    assert (analyses, solves) == (analyses_again, solves_again)
+    assert forked == again

@@ -110,7 +110,7 @@ def _vertices(m: Manifold) -> np.ndarray:
 
 def to_manifold(mesh: trimesh.Trimesh) -> Manifold:
     """A closed trimesh as a manifold3d solid; an empty Manifold when it is not closed."""
-    note_native_threads()
+    note_native_threads("manifold3d")
     verts = np.ascontiguousarray(mesh.vertices, dtype=np.float64)
     faces = np.ascontiguousarray(mesh.faces, dtype=np.uint64)
     return Manifold(Mesh64(vert_properties=verts, tri_verts=faces))
@@ -178,7 +178,7 @@ def _extrude(poly: np.ndarray, u: np.ndarray, v: np.ndarray, d: np.ndarray, lo: 
     """The right prism over a convex polygon given counter-clockwise in (u, v)
     coordinates (u x v = d), from lo to hi along d; built in double precision
     (manifold3d's cross sections round to a fixed grid). Empty if degenerate."""
-    note_native_threads()
+    note_native_threads("manifold3d")
     base = np.outer(poly[:, 0], u) + np.outer(poly[:, 1], v)
     verts = np.vstack([base + lo * d, base + hi * d])
     return Manifold(Mesh64(vert_properties=np.ascontiguousarray(verts, dtype=np.float64),
@@ -209,7 +209,7 @@ class _Built:
 
 
 def _build(solid: Any, parent: np.ndarray, positive: bool, base_dir: Path | None) -> _Built:
-    note_native_threads()  # the kernel's first operation starts its worker thread
+    note_native_threads("manifold3d")  # the kernel's first operation starts its worker thread
     if solid is None:
         raise ModelError("a solid is missing (a component or boolean operand has none)")
     M = parent @ _frame_matrix(solid)

@@ -17,13 +17,15 @@ direction is the direction in which the active half leaves (disassembly).
 
 from __future__ import annotations
 
+import math
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
+from highlap_mde._fork import can_fork, in_child
 from highlap_mde.errors import PlanningError
 from highlap_mde.geometry.collision import SweepChecker
 from highlap_mde.geometry.contacts import Contact, assembly_contacts, check_contacts
@@ -80,6 +82,9 @@ class PlanOptions:
     stable_only: bool = False
     check_contacts: bool = True
     progress: Callable[[str], None] | None = None
+    #: the full graph's stability analyses in two processes where a child can be forked
+    #: (:meth:`_Context.analyse`); the results are the same without
+    parallel: bool = True
 
 
 @dataclass
@@ -335,14 +340,40 @@ class _Context:
         res = self._stability.get(mask)
         if res is None:
             t0 = time.perf_counter()
-            bodies, points, held = self._system(mask)
-            res = self._stability[mask] = classify(bodies, points, self.g, held, tuple(self.down))
-            self.counters["stability_analyses"] += 1
-            self.counters["lp_solves"] += res.solves
+            res = self._keep(mask, self._analysis(mask))
             self.timings["stability"] += time.perf_counter() - t0
         else:
             self.counters["stability_reused"] += 1
         return res
+
+    def _analysis(self, mask: int) -> StabilityResult:
+        bodies, points, held = self._system(mask)
+        return classify(bodies, points, self.g, held, tuple(self.down))
+
+    def _keep(self, mask: int, res: StabilityResult) -> StabilityResult:
+        self._stability[mask] = res
+        self.counters["stability_analyses"] += 1
+        self.counters["lp_solves"] += res.solves
+        return res
+
+    def analyse(self, masks: Sequence[int]) -> None:
+        """The stability of each subassembly in ``masks`` not analysed yet: every other one
+        in a forked child process while this one does the rest, where a child can be forked
+        (:func:`highlap_mde._fork.in_child`; the child runs HiGHS only), else all here. The
+        results are the same either way: an analysis depends on its subassembly alone (one
+        programme per subassembly, solved from its own first basis)."""
+        t0 = time.perf_counter()
+        todo = [m for m in dict.fromkeys(masks) if m not in self._stability]
+        forked = self.options.parallel and len(todo) > 1 and can_fork(("highs",))
+        theirs = todo[1::2] if forked else []
+        pending = in_child(lambda: [self._analysis(m) for m in theirs], uses=("highs",)) if theirs else None
+        for m in todo[0::2] if theirs else todo:
+            self._keep(m, self._analysis(m))
+        if pending is not None:
+            for m, res in zip(theirs, pending(), strict=True):
+                self._keep(m, res)
+            self.counters["stability_in_child"] = self.counters.get("stability_in_child", 0) + len(theirs)
+        self.timings["stability"] += time.perf_counter() - t0
 
     def stable_in(self, mask: int, down: np.ndarray) -> bool:
         """Whether the subassembly is stable with gravity along the unit vector ``down``."""
@@ -383,25 +414,46 @@ class _Context:
         dirs = tuple((float(d[0]), float(d[1]), float(d[2])) for d in directions)
         self.rejections.setdefault(parent, []).append(Rejection(parent, active, passive, reason, dirs))
 
-    def evaluate(self, parent: int, a: int, b: int) -> ArcResult | None:
+    def _roles(self, parent: int, a: int, b: int) -> list[tuple[int, int]]:
+        """The (active, passive) roles a cut may take (none: the cut is rejected, and why)."""
         if self.hierarchy and not (self.allowed(a) and self.allowed(b)):
             self.reject(parent, a, b, "hierarchy")
-            return None
-        roles = []
+            return []
         if self.fixed & a:
             if self.fixed & b:
                 self.reject(parent, a, b, "fixed")
-                return None  # both halves hold fixed parts: neither can move
-            roles.append((b, a))
-        elif self.fixed & b:
-            roles.append((a, b))
-        else:
-            roles += [(a, b), (b, a)]
+                return []  # both halves hold fixed parts: neither can move
+            return [(b, a)]
+        if self.fixed & b:
+            return [(a, b)]
+        return [(a, b), (b, a)]
+
+    def evaluate(self, parent: int, a: int, b: int) -> ArcResult | None:
         best: ArcResult | None = None
-        for active, passive in roles:
+        for active, passive in self._roles(parent, a, b):
             arc = self.evaluate_role(parent, active, passive)
             if arc is not None and (best is None or arc.cost < best.cost - 1e-12):
                 best = arc
+        return best
+
+    def evaluate_geometry(self, parent: int, a: int, b: int) -> list[ArcResult] | None:
+        """:meth:`evaluate` without the costs: the feasible roles of the cut (their terms and
+        cost not computed yet: see :meth:`choose`), or None. Needs no stability analysis
+        (unless ``stable_only``, which :meth:`evaluate` is for)."""
+        found = [arc for active, passive in self._roles(parent, a, b)
+                 if (arc := self.evaluate_role(parent, active, passive, costed=False)) is not None]
+        return found or None
+
+    def choose(self, feasible: list[ArcResult]) -> ArcResult:
+        """The cheapest of the feasible roles of :meth:`evaluate_geometry`, costed (the choice
+        of :meth:`evaluate`: the first role unless the second is cheaper by more than 1e-12)."""
+        best: ArcResult | None = None
+        for arc in feasible:
+            arc.terms = self.terms(arc.parent, arc.active, arc.passive, arc.depart)
+            arc.cost = cost_model.weighted(arc.terms, self.weights)
+            if best is None or arc.cost < best.cost - 1e-12:
+                best = arc
+        assert best is not None
         return best
 
     def depart_kind(self, passive: int, active: int) -> str:
@@ -412,7 +464,9 @@ class _Context:
             return "empty"
         return self.lds(passive, active).kind
 
-    def evaluate_role(self, parent: int, active: int, passive: int) -> ArcResult | None:
+    def evaluate_role(self, parent: int, active: int, passive: int, costed: bool = True) -> ArcResult | None:
+        """The hyperarc of the cut with ``active`` moving, or None (the reason recorded);
+        without ``costed`` its terms are empty and its cost nan (see :meth:`choose`)."""
         ds = self.lds(passive, active)
         rel = self.relations_between(active, passive)
         if self.options.connectivity_only:
@@ -444,6 +498,8 @@ class _Context:
         if depart is None:
             self.reject(parent, active, passive, "collision", candidates)
             return None
+        if not costed:
+            return ArcResult(parent, active, passive, ds.kind, depart, {}, math.nan, rel)
         terms = self.terms(parent, active, passive, depart)
         return ArcResult(parent, active, passive, ds.kind, depart, terms,
                          cost_model.weighted(terms, self.weights), rel)
@@ -573,8 +629,19 @@ def run_planner(assembly: Any, options: PlanOptions | None = None) -> PlanResult
         return _best_only(ctx, warnings, t_start)
     progress = options.progress
     t0 = time.perf_counter()
-    # the hierarchy is checked in ctx.evaluate, so that a cut it forbids is recorded as such
-    enum = enumerate_nodes(ctx.graph, accept=ctx.evaluate, progress=progress)
+    # the hierarchy is checked in ctx.evaluate, so that a cut it forbids is recorded as such.
+    # Unless a cut's feasibility needs stability (stable_only), the graph is found first with
+    # the geometry alone, then every node's stability is analysed (in two processes where
+    # possible) and the cuts are costed: the same graph, costs and choices as costing each
+    # cut as it is found
+    staged = not options.connectivity_only and not options.stable_only
+    enum = enumerate_nodes(ctx.graph, accept=ctx.evaluate_geometry if staged else ctx.evaluate,
+                           progress=progress)
+    if staged:
+        ctx.analyse(enum.nodes)
+        for cs in enum.cuts.values():
+            for c in cs:
+                c.payload = ctx.choose(c.payload)
     nodes = {m: NodeResult(m, None if options.connectivity_only else ctx.stability(m),
                            ctx.node_cost(m)) for m in enum.nodes}
     ctx.timings["enumeration"] = time.perf_counter() - t0 - ctx.timings["lds"] - ctx.timings["sweeps"] \

@@ -138,7 +138,7 @@ def _quiet_highs() -> highspy.Highs:
     before any option can be set, and HiGHS then writes its banner to the process's
     standard output, which would corrupt ``highlap plan --json``: the instance is made
     with file descriptor 1 pointed at the null device."""
-    note_native_threads()  # HiGHS starts a worker thread when it first solves
+    note_native_threads("highs")  # HiGHS starts a worker thread when it first solves
     sys.stdout.flush()
     saved = os.dup(1)
     try:
