@@ -13,6 +13,13 @@ first use calls :func:`note_native_threads`; a caller names the libraries its ch
 threads run, or when the child fails in any way (an exception, a result that does not
 pickle, a crash), the work runs in the caller when its result is asked for: the same
 result, the same exceptions, only not in parallel.
+
+A child pays for itself only on a core that would otherwise idle: forking copies the
+pages both processes then write, which costs about a tenth of the planning's CPU time, so
+on a busy machine the child would only slow both down. By default (``HIGHLAP_FORK`` unset
+or ``auto``) a child is forked only while the one-minute load average leaves a core free
+(at most the number of usable cores less one); ``HIGHLAP_FORK=always`` forks whenever it
+is safe, ``never`` never.
 """
 
 from __future__ import annotations
@@ -24,7 +31,7 @@ import threading
 from collections.abc import Callable
 from typing import Any, TypeVar
 
-__all__ = ["in_child", "note_native_threads", "can_fork", "LIBRARIES"]
+__all__ = ["in_child", "note_native_threads", "can_fork", "spare_core", "LIBRARIES"]
 
 _T = TypeVar("_T")
 
@@ -41,8 +48,27 @@ def note_native_threads(library: str) -> None:
 
 def can_fork(uses: tuple[str, ...] = LIBRARIES) -> bool:
     """Whether :func:`in_child` forks now for a child that uses the libraries ``uses``:
-    POSIX, only the main Python thread, none of those libraries started."""
-    return hasattr(os, "fork") and threading.active_count() == 1 and not _started.intersection(uses)
+    POSIX, only the main Python thread, none of those libraries started, and (unless
+    ``HIGHLAP_FORK`` says otherwise) a core free."""
+    policy = os.environ.get("HIGHLAP_FORK", "auto")
+    if policy == "never" or not hasattr(os, "fork"):
+        return False
+    if threading.active_count() != 1 or _started.intersection(uses):
+        return False
+    return policy == "always" or spare_core()
+
+
+def spare_core() -> bool:
+    """Whether the one-minute load average leaves one of the usable cores free."""
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        cores = os.cpu_count() or 1
+    try:
+        load = os.getloadavg()[0]
+    except OSError:
+        return False
+    return cores >= 2 and load <= cores - 1
 
 
 def in_child(fn: Callable[..., _T], *args: Any, uses: tuple[str, ...] = LIBRARIES) -> Callable[[], _T]:

@@ -7,6 +7,7 @@ tests run their cases in new interpreters.
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 import textwrap
@@ -19,9 +20,14 @@ from highlap_mde import _fork
 REPO = Path(__file__).resolve().parents[1]
 
 
+def _env() -> dict[str, str]:
+    # fork whenever it is safe, whatever the machine's load (the default waits for a free core)
+    return {**os.environ, "HIGHLAP_FORK": "always"}
+
+
 def _python(code: str, tmp_path: Path) -> subprocess.CompletedProcess[str]:
     return subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True, text=True,
-                          timeout=300, cwd=tmp_path)
+                          timeout=300, cwd=tmp_path, env=_env())
 
 
 def test_a_child_returns_the_result_and_the_caller_reruns_a_failure(tmp_path: Path) -> None:
@@ -71,11 +77,21 @@ def test_no_fork_once_a_native_library_has_threads(tmp_path: Path) -> None:
 
 def test_in_child_runs_in_the_caller_when_it_cannot_fork(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(_fork, "_started", {"highs"})
+    monkeypatch.setenv("HIGHLAP_FORK", "always")
     assert _fork.can_fork(("manifold3d",))  # a child that does not use HiGHS could still be forked
     calls = []
     pending = _fork.in_child(lambda x: calls.append(x) or x + 1, 1)
     assert calls == []  # not before the result is asked for
     assert pending() == 2 and calls == [1]
+
+
+@pytest.mark.parametrize(("policy", "spare", "forks"), [("never", True, False), ("always", False, True),
+                                                         ("auto", True, True), ("auto", False, False)])
+def test_the_fork_policy(monkeypatch: pytest.MonkeyPatch, policy: str, spare: bool, forks: bool) -> None:
+    monkeypatch.setattr(_fork, "_started", set())
+    monkeypatch.setattr(_fork, "spare_core", lambda: spare)
+    monkeypatch.setenv("HIGHLAP_FORK", policy)
+    assert _fork.can_fork() is (forks and hasattr(os, "fork"))
 
 
 def test_plan_of_an_invalid_model_with_the_checks_in_a_child(tmp_path: Path) -> None:
@@ -84,7 +100,7 @@ def test_plan_of_an_invalid_model_with_the_checks_in_a_child(tmp_path: Path) -> 
     model = REPO / "tests" / "models" / "broken" / "feature_off_solid.assembly.xmi"
     out = tmp_path / "out"
     proc = subprocess.run([sys.executable, "-m", "highlap_mde.cli", "plan", "--json", str(model), "-o", str(out)],
-                          capture_output=True, text=True, timeout=300, cwd=tmp_path)
+                          capture_output=True, text=True, timeout=300, cwd=tmp_path, env=_env())
     assert proc.returncode == 1, proc.stderr
     assert "Traceback" not in proc.stdout + proc.stderr
     document = json.loads(proc.stdout)
