@@ -99,7 +99,7 @@ def run(args: argparse.Namespace, log: Log) -> Outcome:
     # the model's checks run in a child process while this one plans (where a child can
     # be forked); their errors come first, as if they had run before the planning, and
     # before any file is written
-    pending = validate_in_child(model, models)
+    pending, in_background = validate_in_child(model, models)
 
     def valid() -> None:
         diagnostics = pending()
@@ -107,6 +107,9 @@ def run(args: argparse.Namespace, log: Log) -> Outcome:
             errors = [d for d in diagnostics if d.severity == "error"]
             raise ValidationError(f"{model}: {len(errors)} error(s); nothing was written", str(model),
                                   errors[0].line, diagnostics=diagnostics)
+
+    if not in_background:
+        valid()  # checked already: an invalid model is not planned
 
     name = model_name(model)
     out = output_dir(model, args.output)

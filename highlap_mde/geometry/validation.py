@@ -30,7 +30,7 @@ import numpy as np
 import trimesh
 from trimesh.triangles import closest_point
 
-from highlap_mde._fork import in_child
+from highlap_mde._fork import can_fork, in_child
 from highlap_mde.errors import Diagnostic, HighlapError
 from highlap_mde.geometry.csg import component_mesh
 from highlap_mde.model import frames
@@ -51,17 +51,21 @@ def validate(path: str | os.PathLike[str], models: ModelSet | None = None) -> li
     return check_model(root)
 
 
-def validate_in_child(path: str | os.PathLike[str], models: ModelSet) -> Callable[[], list[Diagnostic]]:
+def validate_in_child(path: str | os.PathLike[str], models: ModelSet) -> tuple[Callable[[], list[Diagnostic]], bool]:
     """:func:`validate` with the checks of the loaded model (:func:`check_model`) run in a
-    forked child process while the caller goes on (:func:`highlap_mde._fork.in_child`;
-    in the caller itself where no child can be forked): the returned function waits for
-    the same diagnostics. The model is loaded here, into ``models``, first."""
+    forked child process while the caller goes on, where one can be forked
+    (:func:`highlap_mde._fork.in_child`), else here and now. The model is loaded here,
+    into ``models``, first. Returns the function that gives the diagnostics (waiting for
+    the child) and whether a child computes them (if not, they are known already)."""
     try:
         root = models.load(path)
     except HighlapError as exc:
         found = exc.as_diagnostics()
-        return lambda: found
-    return in_child(check_model, root)
+        return (lambda: found), False
+    if not can_fork():
+        found = check_model(root)
+        return (lambda: found), False
+    return in_child(check_model, root), True
 
 
 def has_errors(diagnostics: list[Diagnostic]) -> bool:
