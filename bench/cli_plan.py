@@ -4,9 +4,10 @@ planning and every output file (XMI, Fig. 6 text, DOT, HTML, SVG when Graphviz i
 Each run is ``python -m highlap_mde.cli plan MODEL -o DIR`` in a new process, timed from
 start to exit (wall seconds) together with the child's CPU time (user + system, from
 ``getrusage``: on a shared machine the wall time also holds the time spent waiting for a
-core). With ``--old TREE`` (a source tree of an earlier commit, e.g. ``git archive <commit>
-| tar -x -C TREE``) the old code runs too, alternating with the current one run by run,
-so both see the same machine load. Prints the best and the median of each, and writes
+core; the processes the command forks, see ``HIGHLAP_FORK`` in ``docs/planning.md``,
+count too: it waits for them). With ``--old TREE`` (a source tree of an earlier commit,
+e.g. ``git archive <commit> | tar -x -C TREE``) the old code runs too, alternating with
+the current one run by run, so both see the same machine load. Prints the best and the median of each, and writes
 one JSON document ``{"runs": [...], "summary": {...}}`` to ``--out``.
 
 The runs import compiled bytecode, as an installed command does: the child processes may
@@ -100,6 +101,7 @@ def main(argv: list[str] | None = None) -> int:
     document = {"model": str(model.relative_to(REPO)) if model.is_relative_to(REPO) else str(model),
                 "command": "python -m highlap_mde.cli plan MODEL -o DIR " + " ".join(args.plan_args),
                 "cpus": os.cpu_count(), "bytecode": "cached (one warm-up run first)" if bytecode else "none",
+                "fork_policy": os.environ.get("HIGHLAP_FORK", "auto"),
                 "runs": runs, "summary": summary(runs)}
     Path(args.out).write_text(json.dumps(document, indent=1) + "\n")
     for code, s in document["summary"].items():

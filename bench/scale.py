@@ -267,7 +267,8 @@ def main(argv: list[str] | None = None) -> int:
                         print(_line(r), flush=True)
                 Path(args.out).write_text(json.dumps({"records": records}, indent=1) + "\n")
     document = {"records": records, "cpus": os.cpu_count(), "cap_seconds": args.cap,
-                "bytecode": "cached (one warm-up record of each code first)"}
+                "bytecode": "cached (one warm-up record of each code first)",
+                "fork_policy": os.environ.get("HIGHLAP_FORK", "auto")}
     Path(args.out).write_text(json.dumps(document, indent=1) + "\n")
     if args.json:
         print(json.dumps(document))
