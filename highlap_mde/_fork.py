@@ -1,4 +1,4 @@
-"""Work done in a forked child process while the caller goes on (POSIX), in a fresh process only.
+"""Work done in a forked child process while the caller goes on (Linux), in a fresh process only.
 
 :func:`in_child` starts ``fn(*args)`` in a child made by ``os.fork`` and returns a function
 that waits for the child's result. The child gets a copy of the caller's memory (the
@@ -48,11 +48,11 @@ def note_native_threads(library: str) -> None:
 
 def can_fork(uses: tuple[str, ...] = LIBRARIES) -> bool:
     """Whether :func:`in_child` forks now for a child that uses the libraries ``uses``:
-    POSIX, only the main Python thread, none of those libraries started, and (unless
+    Linux, only the main Python thread, none of those libraries started, and (unless
     ``HIGHLAP_FORK`` says otherwise) a core free."""
     policy = os.environ.get("HIGHLAP_FORK", "auto")
-    if policy == "never" or not hasattr(os, "fork"):
-        return False
+    if policy == "never" or not hasattr(os, "fork") or not sys.platform.startswith("linux"):
+        return False  # elsewhere a forked child of a process with system frameworks loaded may hang
     if threading.active_count() != 1 or _started.intersection(uses):
         return False
     return policy == "always" or spare_core()

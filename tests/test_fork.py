@@ -91,7 +91,7 @@ def test_the_fork_policy(monkeypatch: pytest.MonkeyPatch, policy: str, spare: bo
     monkeypatch.setattr(_fork, "_started", set())
     monkeypatch.setattr(_fork, "spare_core", lambda: spare)
     monkeypatch.setenv("HIGHLAP_FORK", policy)
-    assert _fork.can_fork() is (forks and hasattr(os, "fork"))
+    assert _fork.can_fork() is (forks and hasattr(os, "fork") and sys.platform.startswith("linux"))
 
 
 def test_plan_of_an_invalid_model_with_the_checks_in_a_child(tmp_path: Path) -> None:
