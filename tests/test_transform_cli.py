@@ -46,7 +46,7 @@ def test_decompose_writes_the_models_and_the_report(plan_file, tmp_path, capsys)
     inserting = task["primitives"][9]
     assert inserting == {
         "label": "Inserting peg", "action": "HybridMove", "target": "assembly", "sensors": ["Ep", "Ig", "Ef", "Ip"],
-        "start": "S_Ep(peg) = interrupt ∧ S_Ig(gripper) = on ∧ S_Ef(TCP) ≥ epsilon ∧ S_Ip(peg_tip.z) < hole_topz",
+        "start": "S_Ep(peg) = interrupt ∧ S_Ig(gripper) = on ∧ S_Ef(TCP) ≥ epsilon ∧ S_Ip(peg_tip.z) < entered_z",
         "goal": "S_Ep(peg) = no_peg ∨ S_Ip(peg_tip) = in_hole", "coc": "Tip", "cf": ["tx", "ty", "rx", "ry"]}
     assert task["primitives"][3]["action"] == "OperateTool" and task["primitives"][3]["target"] == "on"
     names = sorted(p.name for p in out_dir.iterdir())

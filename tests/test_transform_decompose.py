@@ -314,7 +314,7 @@ def test_report_renders_table_ii(tmp_path):
     assert "| Action | S | Start Condition | Goal Condition | CoC | CF |" in md
     assert "| **Inserting peg** |" in md
     assert ("| HybridMove (assembly) | Ep Ig Ef Ip | S_Ep(peg) = interrupt ∧ S_Ig(gripper) = on ∧ "
-            "S_Ef(TCP) ≥ epsilon ∧ S_Ip(peg_tip.z) < hole_topz | S_Ep(peg) = no_peg ∨ S_Ip(peg_tip) = in_hole "
+            "S_Ef(TCP) ≥ epsilon ∧ S_Ip(peg_tip.z) < entered_z | S_Ep(peg) = no_peg ∨ S_Ip(peg_tip) = in_hole "
             "| Tip | tx, ty, rx, ry |") in md
     assert md.count("| **") == 12  # Locate part and the eleven rows of Table II
     html = render_report(program, "html")

@@ -68,14 +68,20 @@ def library():
     return load_library()
 
 
-#: the shipped library's one edit of Table II: LocateObject before the grasp
+#: the shipped library's reading of row 9's start: the first contact is in the hole only below entered_z
+#: (a tip on the rim reads up to about 0.5 mm below the entry); the paper's library has hole_topz
+SHIPPED_TABLE_II = [tuple(c.replace("S_Ip(peg_tip.z) < hole_topz", "S_Ip(peg_tip.z) < entered_z") for c in r)
+                    for r in TABLE_II]
+assert SHIPPED_TABLE_II != TABLE_II
+
+#: the shipped library's edit of Table II: LocateObject before the grasp
 LOCATE = ("Locate part", "LocateObject (active)", "Ip Ig Ep St", "S_Ip(gripper) = init ∧ S_Ig(gripper) = off",
           "S_Ep(object) = grasp ∨ S_St(move) = TimeOut", "TCP", "")
 
 
 def test_peg_in_hole_is_table_ii_with_locate_before_the_grasp(library):
     template = template_for(library, "PegInHole")
-    assert [row(p) for p in template.primitives] == [LOCATE, *TABLE_II]
+    assert [row(p) for p in template.primitives] == [LOCATE, *SHIPPED_TABLE_II]
 
 
 def test_without_the_locate_edit_peg_in_hole_is_table_ii_exactly(tmp_path):
@@ -136,6 +142,7 @@ def test_parameters_are_documented_defaults(library):
         assert params[name].description
     assert params["epsilon"].value == 2.0 and params["epsilon"].unit == "N"
     assert params["hole_topz"].value == 0.0
+    assert params["entered_z"].value == -0.001 and params["entered_z"].unit == "m"
 
 
 def test_the_shipped_file_is_canonical():

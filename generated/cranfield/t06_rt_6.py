@@ -75,6 +75,11 @@ PARAMETERS = {
     "searcharea_xy": 0.003,  # m: search area: search_clearances times the clearance
     "search_clearances": 10.0,  # the search area in clearances (a count) (see searcharea_xy)
     "hole_topz": 0.0,  # m: height of the hole entry in the hole frame (0 by definition; Table II names it)
+    # m: tip height in the hole frame below which the tip has entered the hole at the first contact: a tip on
+    # the rim or chamfer beside it reads up to about half a millimetre below the entry (the jaws hold the part
+    # within about 0.5 mm of where the tip frame expects it), and from there the compliant insertion jams; a
+    # contact above this height is a miss and the search goes on
+    "entered_z": -0.001,
     "speed": 0.1,  # m/s: Cartesian speed of the TCP
     "insertion_force": 10.0,  # N: pushing force of a HybridMove that frees tz (against the depart direction)
     # N: force with which an Alignment presses the part on each face it has closed and toward the face it
@@ -261,7 +266,7 @@ PRIMITIVES = (
             Ep("peg") == "interrupt",
             Ig("gripper") == "on",
             Ef("TCP") >= param("epsilon"),
-            Ip("peg_tip.z") < param("hole_topz"),
+            Ip("peg_tip.z") < param("entered_z"),
         ),
         goal=any_of(
             Ep("peg") == "no_peg",

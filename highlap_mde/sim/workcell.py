@@ -682,8 +682,23 @@ class Workcell:
             self._fingers(0.0)
         else:
             self.closing = False
+            stroke = self._release_opening()
             self._release()
+            self.opening = stroke
             self._fingers(self.opening / 2)
+
+    def _release_opening(self) -> float:
+        """The jaw opening of a release: where the pads hold a task's part, plus
+        ``gripper.release_margin`` on each side (never beyond the opening now). Opening to the
+        preshape instead swings the fingers out by up to ``maxOpening`` beside the part just
+        placed, into its assembled neighbours (Cranfield: a finger releasing the Pendulum shoved
+        the SpacingPiece and the plate under it 1-2 mm)."""
+        margin = self.config["gripper"].get("release_margin")
+        held = self.held
+        if margin is None or held is None or self.states.get(held.name) is not held:
+            return self.opening
+        q = [self.p.getJointState(self.arm, j)[0] for j in self.finger]
+        return min(self.opening, 2.0 * (max(q) + float(margin)))
 
     def change_tool(self, tool: str) -> None:
         self._readings = None

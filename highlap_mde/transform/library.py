@@ -19,11 +19,14 @@ from highlap_mde.model.resource import ModelSet, location
 from highlap_mde.transform.expressions import comparisons
 
 __all__ = ["load_library", "default_library_path", "template_for", "library_parameters", "LIBRARY_FILE",
-           "LOCATE_LABEL", "write_library_without_locate"]
+           "LOCATE_LABEL", "PAPER_VALUES", "write_library_without_locate"]
 
 LIBRARY_FILE = "skill_library.xmi"
 #: the label of the primitive the shipped library adds before each grasp (LocateObject)
 LOCATE_LABEL = "Locate part"
+#: the shipped library's readings of Table II's values where the printed one fails under
+#: noise, and the printed value the paper's library has there
+PAPER_VALUES = {"entered_z": "hole_topz"}
 
 
 def default_library_path() -> Path:
@@ -32,14 +35,22 @@ def default_library_path() -> Path:
 
 
 def write_library_without_locate(target: str | os.PathLike[str], source: str | os.PathLike[str] | None = None) -> Path:
-    """Write ``source`` (the shipped library) without its ``Locate part`` primitives to
-    ``target``: the library as the paper gives it, which grasps where the model says the
-    part is (the edit a user would undo in Eclipse; used to compare both under noise)."""
+    """Write ``source`` (the shipped library) without its ``Locate part`` primitives and with
+    Table II's printed values where it reads others (:data:`PAPER_VALUES`: *Inserting peg*
+    starts at ``peg_tip.z < hole_topz``, not ``< entered_z``) to ``target``: the library as
+    the paper gives it, which grasps where the model says the part is (the edits a user
+    would undo in Eclipse; used to compare both under noise)."""
     from lxml import etree
 
     tree = etree.parse(str(source or default_library_path()))
     for element in tree.iter("primitives"):
         if element.get("label") == LOCATE_LABEL:
+            element.getparent().remove(element)
+    for element in tree.iter("operands"):
+        if element.get("value") in PAPER_VALUES:
+            element.set("value", PAPER_VALUES[element.get("value")])
+    for element in tree.iter("parameters"):
+        if element.get("name") in PAPER_VALUES:
             element.getparent().remove(element)
     out = Path(target)
     tree.write(str(out), xml_declaration=True, encoding="UTF-8")
