@@ -142,7 +142,7 @@ def test_parameters_are_documented_defaults(library):
         assert params[name].description
     assert params["epsilon"].value == 2.0 and params["epsilon"].unit == "N"
     assert params["hole_topz"].value == 0.0
-    assert params["entered_z"].value == -0.001 and params["entered_z"].unit == "m"
+    assert params["entered_z"].value == -0.0006 and params["entered_z"].unit == "m"
 
 
 def test_the_shipped_file_is_canonical():

@@ -76,10 +76,11 @@ PARAMETERS = {
     "search_clearances": 10.0,  # the search area in clearances (a count) (see searcharea_xy)
     "hole_topz": 0.0,  # m: height of the hole entry in the hole frame (0 by definition; Table II names it)
     # m: tip height in the hole frame below which the tip has entered the hole at the first contact: a tip on
-    # the rim or chamfer beside it reads up to about half a millimetre below the entry (the jaws hold the part
-    # within about 0.5 mm of where the tip frame expects it), and from there the compliant insertion jams; a
-    # contact above this height is a miss and the search goes on
-    "entered_z": -0.001,
+    # the rim beside the hole reads up to about 0.3 mm below the entry (the jaws hold the part within about
+    # 0.5 mm of where the tip frame expects it; measured on Cranfield under feeder noise: 0.04-0.29 mm), and
+    # from there the compliant insertion jams, while a tip in the hole meets its first contact deeper (the
+    # motor's gear: 0.84 mm); a contact above this height is a miss and the search goes on
+    "entered_z": -0.0006,
     "speed": 0.1,  # m/s: Cartesian speed of the TCP
     "insertion_force": 10.0,  # N: pushing force of a HybridMove that frees tz (against the depart direction)
     # N: force with which an Alignment presses the part on each face it has closed and toward the face it
