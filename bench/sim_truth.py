@@ -46,7 +46,8 @@ def measure(log: Any) -> dict[str, Any]:
     log("clearance sweep (Spacer1 over Sideplate1.Hole1 clamped, 5 N, orientation held)")
     cell = Workcell(assembly, tasks, start_after=1, clamped=("Sideplate1",))
     truth.pick(cell, by_part["Spacer1"])
-    errors = [0.0, 0.1, 0.2, 0.25, 0.28, 0.3, 0.31, 0.32, 0.33, 0.34, 0.35, 0.4]
+    # 0.01 mm steps through the band between the clearance and clearance + 0.05 mm and beyond it
+    errors = [0.0, 0.1, 0.2, 0.25, 0.28, 0.29, *[round(0.30 + 0.01 * k, 2) for k in range(11)], 0.45]
     sweep = [truth.clearance_trial(cell, by_part["Spacer1"], e * 1e-3, "Sideplate1") for e in errors]
     done(cell)
     # the tip's actual lateral error decides: the threshold lies between the largest error that

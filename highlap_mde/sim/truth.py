@@ -210,9 +210,11 @@ def clearance_trial(cell: Workcell, task: TaskSpec, error: float, plate: str, fo
         return np.asarray((cell.part_pose(plate) @ hole_in_plate)[:2])
 
     want = np.array([error, 0.0])
-    # the part's point at the task's tip (its leading end), in the part's frame as it is held
-    tip_world = frame_matrix(cell.tcp_frame() @ task.tip)[:, 3]
-    tip = np.linalg.inv(cell.part_pose(name)) @ tip_world
+    # the part's tip (its leading end, on its axis) in the part's frame, from the model: where the task's
+    # tip lies when the TCP holds the part assembled. (Taken from the TCP as the part is held, it was a
+    # point off the shaft's axis by the part's offset in the jaws, up to 0.17 mm: the "error" of that point
+    # was not the shaft's, and shafts 0.37 mm "off" went in without touching the rim.)
+    tip = np.linalg.inv(cell.states[name].assembled) @ frame_matrix(f["assembly"] @ task.tip)[:, 3]
 
     def lateral() -> np.ndarray:
         return np.asarray((cell.part_pose(name) @ tip)[:2]) - axis()

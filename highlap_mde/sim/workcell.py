@@ -167,6 +167,12 @@ class PartState:
     pieces: int
     #: where the tasks expect the part to start (``start`` differs by the feeder noise)
     nominal: np.ndarray = field(default_factory=lambda: np.eye(4))
+    #: the body's inertial frame (the pose pybullet reports) in the base frame
+    inertial: np.ndarray = field(default_factory=lambda: np.eye(4))
+    inertial_inverse: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        self.inertial_inverse = np.linalg.inv(self.inertial)
 
 
 @dataclass(frozen=True)
@@ -316,13 +322,17 @@ class Workcell:
             pos, orn = _pq(start)
             body = self.p.loadURDF(str(urdf), pos, orn, useFixedBase=fixed,
                                    flags=pybullet.URDF_USE_INERTIA_FROM_FILE)
+            # the inertial frame in the base frame (principal axes at the centre of mass), whose pose
+            # pybullet reports: constant, read once
+            local = self.p.getDynamicsInfo(body, -1)
+            inertial = _matrix(local[3], local[4])
             friction = float(comp.friction) if comp.friction else 0.3
             # Bullet multiplies the two bodies' coefficients: sqrt makes two equal parts meet with the model's value
             self.p.changeDynamics(body, -1, collisionMargin=self.margin, lateralFriction=math.sqrt(friction),
                                   activationState=pybullet.ACTIVATION_STATE_ENABLE_SLEEPING
                                   if phys["sleeping"] else pybullet.ACTIVATION_STATE_DISABLE_SLEEPING)
             self.states[comp.name] = PartState(comp.name, body, 0.0 if fixed else float(comp.mass), mp.com,
-                                              assembled, start, fixed, len(pieces), nominal)
+                                              assembled, start, fixed, len(pieces), nominal, inertial)
             self._symmetry[comp.name] = symmetric_axis(pieces)
         self._by_body = {s.body: s for s in self.states.values()}
 
@@ -444,8 +454,10 @@ class Workcell:
                 self.driver = ScrewDriver(self.p, spec, self._dir, self.config.get("tool_station") or {}, down,
                                           self.margin, float(self.config["table"]["top"]))
                 com = np.array([0.0, 0.0, spec.collar_length + spec.body_length / 2])
+                local = self.p.getDynamicsInfo(self.driver.body, -1)
+                inertial = _matrix(local[3], local[4])
                 self._driver_state = PartState(spec.name, self.driver.body, spec.mass, com, self.driver.dock,
-                                               self.driver.dock, False, 3, self.driver.dock)
+                                               self.driver.dock, False, 3, self.driver.dock, inertial)
                 self._by_body[self.driver.body] = self._driver_state
                 break
         self.nuts = [Nut(self.p, th, self._dir, self.states[th.screw].body, self.states[th.hole].body,
@@ -460,10 +472,21 @@ class Workcell:
         if sleeping:
             # the table and the fixed parts never move: asleep, their pairs with resting parts drop out
             self.p.changeDynamics(self.table, -1, activationState=pybullet.ACTIVATION_STATE_SLEEP)
-            for s in self.states.values():
-                lin, ang = self.p.getBaseVelocity(s.body)
-                if s.static or (np.linalg.norm(lin) < 1e-3 and np.linalg.norm(ang) < 1e-2):
-                    self.p.changeDynamics(s.body, -1, activationState=pybullet.ACTIVATION_STATE_SLEEP)
+            self._sleep_resting()
+
+    def _sleep_resting(self) -> None:
+        """Put every part at rest (below 1 mm/s and 0.01 rad/s; the fixed ones always) to sleep, as
+        Bullet does after 2 s below its far looser threshold (0.22 m/s): a sleeping part costs nothing
+        until a contact wakes it, and Bullet keeps it awake while anything awake touches its island.
+        Done after the set-up settles and when a task begins (the last task's part released, the
+        gripper gone): otherwise the product the last task touched stayed awake for 2 s more, at
+        6-9 ms per physics step once it is nearly built (docs/simulation.md, Speed)."""
+        for s in self.states.values():
+            if s is self.held:
+                continue
+            lin, ang = self.p.getBaseVelocity(s.body)
+            if s.static or (np.linalg.norm(lin) < 1e-3 and np.linalg.norm(ang) < 1e-2):
+                self.p.changeDynamics(s.body, -1, activationState=pybullet.ACTIVATION_STATE_SLEEP)
 
     def close(self) -> None:
         """Disconnect and remove the generated URDF files."""
@@ -487,11 +510,8 @@ class Workcell:
 
     def _body_pose(self, s: PartState) -> np.ndarray:
         pos, orn = self.p.getBasePositionAndOrientation(s.body)
-        M = _matrix(pos, orn)
         # pybullet reports the inertial frame; the URDF's inertial frame has the base frame's axes
-        local = self.p.getDynamicsInfo(s.body, -1)
-        L = _matrix(local[3], local[4])
-        return M @ np.linalg.inv(L)
+        return _matrix(pos, orn) @ s.inertial_inverse
 
     def part_error(self, name: str, reference: str = "assembled") -> tuple[float, float]:
         """Position (m) and angle (rad) of part ``name`` from its ``assembled`` (or
@@ -572,6 +592,8 @@ class Workcell:
 
     def begin_task(self, task: TaskSpec) -> None:
         self._readings = None
+        if self.config["physics"]["sleeping"] and self.running:
+            self._sleep_resting()
         self.running = True
         self.task = task
         self.geometry = TaskGeometry(task)
