@@ -14,9 +14,9 @@ threads run, or when the child fails in any way (an exception, a result that doe
 pickle, a crash), the work runs in the caller when its result is asked for: the same
 result, the same exceptions, only not in parallel.
 
-A child pays for itself only on a core that would otherwise idle: forking copies the
-pages both processes then write, which costs about a tenth of the planning's CPU time, so
-on a busy machine the child would only slow both down. By default (``HIGHLAP_FORK`` unset
+A child pays for itself only on a core that would otherwise idle: the pages both
+processes then write are copied, and on a busy machine the two processes only slow each
+other down (measured for the planner in ``docs/planning.md``). By default (``HIGHLAP_FORK`` unset
 or ``auto``) a child is forked only while the one-minute load average leaves a core free
 (at most the number of usable cores less one); ``HIGHLAP_FORK=always`` forks whenever it
 is safe, ``never`` never.
