@@ -10,8 +10,12 @@ cost of bare ``stepSimulation`` with the same bodies, and profiles where the tim
 * ``physics_step_ms`` — wall time of the ``control_substeps`` ``stepSimulation`` calls per
   control step, timed around those calls during the run (the same bodies in the same states);
 * ``executor_overhead_pct`` — (control_step_ms − physics_step_ms) / physics_step_ms × 100:
-  what the executor, the generated controller and the backend's control and sensing add to
-  the physics they drive;
+  what the executor, the generated controller, the recorder and the backend's control and
+  sensing add to the physics they drive (everything in the run's wall time that is not a
+  ``stepSimulation`` call);
+* ``per_task`` — per task: control steps, simulated seconds, ``stepSimulation`` wall time per
+  control step and the mean contact count (the workcell's samples, one a second): where
+  the physics time goes;
 * ``bare_step_ms`` and ``final_scene_overhead_pct`` — the same against bare
   ``stepSimulation`` timed after the run in the final scene (the figure of the first
   version of this bench: the final scene may be cheaper or dearer than the run's scenes);
@@ -31,6 +35,7 @@ from __future__ import annotations
 import argparse
 import cProfile
 import json
+import os
 import pstats
 import sys
 import tempfile
@@ -84,6 +89,43 @@ def _old_vs_new(cell: Any, steps: int) -> dict[str, float]:
             "deepest_contact_ms_moving_bodies": round(moving, 4)}
 
 
+def _count_per_task(cell: Any, out: dict[str, dict[str, Any]]) -> None:
+    """Wrap ``cell``'s begin_task and step to count, per task, control steps, stepSimulation wall
+    time and sampled contact counts (reads only: the run is the same)."""
+    begin, step = cell.begin_task, cell.step
+    current: list[dict[str, Any]] = []
+
+    def begin_task(task: Any) -> None:
+        row = out.setdefault(task.name, {"control_steps": 0, "sim_seconds": 0.0, "physics_ms_per_step": 0.0,
+                                         "mean_contacts": 0.0, "_physics": 0.0, "_from": len(cell.contact_samples)})
+        if current:
+            current[0]["_to"] = len(cell.contact_samples)
+        current[:] = [row]
+        begin(task)
+
+    def counted() -> None:
+        before = cell.physics_wall
+        step()
+        if not current:
+            return
+        row = current[0]
+        row["_physics"] += cell.physics_wall - before
+        row["control_steps"] += 1
+
+    cell.begin_task, cell.step = begin_task, counted
+
+    def finish() -> None:
+        for row in out.values():
+            n = max(row["control_steps"], 1)
+            row["sim_seconds"] = row["control_steps"] * cell.dt
+            row["physics_ms_per_step"] = row.pop("_physics") / n * 1000.0
+            # the workcell's own samples (every 250 control steps), those taken while the task ran
+            samples = cell.contact_samples[row.pop("_from"):row.pop("_to", len(cell.contact_samples))]
+            row["mean_contacts"] = sum(samples) / max(len(samples), 1)
+
+    cell._per_task_finish = finish
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--json", action="store_true", help="print one JSON document")
@@ -98,9 +140,13 @@ def main(argv: list[str] | None = None) -> int:
 
     program = load_program(PROGRAM)
 
+    per_task: dict[str, dict[str, Any]] = {}
+
     def run(task: int | None, profile: cProfile.Profile | None = None) -> tuple[Any, Any]:
         settings = SimulationSettings(task=task, plots=False, keyframes=False)
         robot, scene = command.make_backend(PROGRAM, program, settings, None, None, False)
+        if profile is None:
+            _count_per_task(robot, per_task)
         with tempfile.TemporaryDirectory() as out:
             if profile is not None:
                 profile.enable()
@@ -119,10 +165,15 @@ def main(argv: list[str] | None = None) -> int:
         control_ms = doc["wall_seconds"] / max(steps, 1) * 1000.0
         p = cell.p
         stats = cell.statistics()
-        physics_ms = stats["physics_time"] / max(stats["wall_time"], 1e-9) * control_ms
+        # the stepSimulation calls' own wall time per control step (not a share of Workcell.step's time:
+        # the executor, the controller and the recorder run outside it)
+        physics_ms = stats["physics_time"] / max(steps, 1) * 1000.0
         bare_ms = _bare(p, args.bare_steps) * cell.substeps
         contacts = len(p.getContactPoints())
         old_vs_new = _old_vs_new(cell, args.bare_steps)
+        finish = getattr(cell, "_per_task_finish", None)
+        if callable(finish):
+            finish()
     finally:
         close = getattr(robot, "close", None)
         if callable(close):
@@ -137,11 +188,14 @@ def main(argv: list[str] | None = None) -> int:
         "bare_step_ms": round(bare_ms, 4),
         "final_scene_overhead_pct": round((control_ms - bare_ms) / bare_ms * 100.0, 1) if bare_ms > 0 else None,
         "old_vs_new": old_vs_new,
+        "per_task": [{"task": name, **{k: round(v, 4) if isinstance(v, float) else v for k, v in row.items()}}
+                     for name, row in per_task.items()],
         "final_contacts": contacts, "peak_force": doc["peak_force"],
         "worst_position_error_mm": max((q["position_error_mm"] for q in doc["parts"]), default=None),
         "worst_angle_error_deg": max((q["angle_error_deg"] for q in doc["parts"]), default=None),
         "profile_task": args.profile_task, "profile": _profile_rows(profile),
         "machine": "shared 2-core machine (other jobs running)",
+        "load_average": [round(x, 2) for x in os.getloadavg()],
     }
     Path(args.out).write_text(json.dumps(record, indent=1) + "\n", encoding="utf-8")
     if args.json:
@@ -153,6 +207,9 @@ def main(argv: list[str] | None = None) -> int:
               f"executor+controller+backend overhead {record['executor_overhead_pct']} % "
               f"({record['final_scene_overhead_pct']} % against bare steps in the final scene, {bare_ms:.3f} ms)")
         print(f"old vs new, final scene: {old_vs_new}")
+        for row in record["per_task"]:
+            print(f"  {row['task']}: {row['control_steps']} control steps, stepSimulation "
+                  f"{row['physics_ms_per_step']:.3f} ms per control step, {row['mean_contacts']:.0f} contacts")
         for row in record["profile"]:
             print(f"  {row['own_s']:8.3f} s own {row['cumulative_s']:8.3f} s cum {row['calls']:9d}  {row['function']}")
     return 0 if doc["ok"] else 1
