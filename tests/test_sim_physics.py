@@ -53,8 +53,9 @@ def test_clearance_is_honoured() -> None:
     clamped in place), pushed down at 5 N with the TCP's orientation and lateral position
     held, the peg's tip off the hole's axis toward a tile face: in below the clearance,
     stuck on the rim from clearance + 0.05 mm. The error the tip actually reached counts.
-    ``bench/sim_truth.py`` sweeps the band between (measured: in up to 0.31 mm, and up to
-    0.34 mm forced over the rim with a 0.11 mm deep contact; stuck from 0.36 mm)."""
+    ``bench/sim_truth.py`` sweeps the band between in 0.01 mm steps (measured: in up to
+    0.300 mm, stuck from 0.312 mm; docs/simulation.md says why that meets the band only
+    because the hull's fat shaft and the rim's overshoot cancel)."""
     with Workcell(ASSEMBLY, TASKS, start_after=1, clamped=("Sideplate1",)) as c:
         truth.pick(c, BY_PART["Spacer1"])
         results = [truth.clearance_trial(c, BY_PART["Spacer1"], e * 1e-3, "Sideplate1")
