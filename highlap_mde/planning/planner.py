@@ -429,12 +429,8 @@ class _Context:
         return [(a, b), (b, a)]
 
     def evaluate(self, parent: int, a: int, b: int) -> ArcResult | None:
-        best: ArcResult | None = None
-        for active, passive in self._roles(parent, a, b):
-            arc = self.evaluate_role(parent, active, passive)
-            if arc is not None and (best is None or arc.cost < best.cost - 1e-12):
-                best = arc
-        return best
+        return _cheapest([arc for active, passive in self._roles(parent, a, b)
+                          if (arc := self.evaluate_role(parent, active, passive)) is not None])
 
     def evaluate_geometry(self, parent: int, a: int, b: int) -> list[ArcResult] | None:
         """:meth:`evaluate` without the costs: the feasible roles of the cut (their terms and
@@ -447,12 +443,10 @@ class _Context:
     def choose(self, feasible: list[ArcResult]) -> ArcResult:
         """The cheapest of the feasible roles of :meth:`evaluate_geometry`, costed (the choice
         of :meth:`evaluate`: the first role unless the second is cheaper by more than 1e-12)."""
-        best: ArcResult | None = None
         for arc in feasible:
             arc.terms = self.terms(arc.parent, arc.active, arc.passive, arc.depart)
             arc.cost = cost_model.weighted(arc.terms, self.weights)
-            if best is None or arc.cost < best.cost - 1e-12:
-                best = arc
+        best = _cheapest(feasible)
         assert best is not None
         return best
 
@@ -579,6 +573,16 @@ class _Context:
 
 #: the most vertices of one contact region that the stability programme uses
 MAX_REGION_VERTICES = 8
+
+
+def _cheapest(arcs: list[ArcResult]) -> ArcResult | None:
+    """The cheapest of a cut's roles in their order: a later one only if it is cheaper by
+    more than 1e-12 (None for none)."""
+    best: ArcResult | None = None
+    for arc in arcs:
+        if best is None or arc.cost < best.cost - 1e-12:
+            best = arc
+    return best
 
 
 def _decimate(region: np.ndarray) -> np.ndarray:
