@@ -263,7 +263,11 @@ class Workcell:
         self._filter = np.zeros(6)
         fc = float(phys["ft_cutoff_hz"])
         self._alpha = self.time_step / (self.time_step + 1.0 / (2.0 * math.pi * fc))
+        #: parts fused to the fixed component (``physics.fuse_seated``): their fixed constraints by name
+        self.fused: dict[str, int] = {}
         self._settle(float(phys["settle_time"]), bool(phys["sleeping"]))
+        if phys.get("fuse_seated", False):
+            self._fuse([n for task in self.tasks[:start_after] for n in task.active])
 
     # ------------------------------------------------------------------ build
     def _build_table(self) -> None:
@@ -488,6 +492,32 @@ class Workcell:
             if s.static or (np.linalg.norm(lin) < 1e-3 and np.linalg.norm(ang) < 1e-2):
                 self.p.changeDynamics(s.body, -1, activationState=pybullet.ACTIVATION_STATE_SLEEP)
 
+    def _fuse(self, names: Sequence[str]) -> None:
+        """Fuse parts seated in the product to it (``physics.fuse_seated``, an option: docs/simulation.md,
+        Speed): each named part that is movable and not held gets a fixed constraint to the fixed
+        component at the relative pose it has now (nothing is moved), limited to
+        ``physics.fuse_max_force``, and no collision with the fixed parts and the parts fused before it,
+        so their contacts leave the solver; its contacts with the arm and with parts not fused yet stay."""
+        anchor = next((s for s in self.states.values() if s.static), None)
+        if anchor is None:
+            return
+        limit = float(self.config["physics"].get("fuse_max_force", 1000.0))
+        for name in names:
+            s = self.states.get(name)
+            if s is None or s.static or s is self.held or name in self.fused:
+                continue
+            a_pos, a_orn = self.p.getBasePositionAndOrientation(anchor.body)
+            c_pos, c_orn = self.p.getBasePositionAndOrientation(s.body)
+            # constraint frames are relative to the two bodies' centres of mass (their inertial frames)
+            pos, orn = _pq(np.linalg.inv(_matrix(a_pos, a_orn)) @ _matrix(c_pos, c_orn))
+            cid = self.p.createConstraint(anchor.body, -1, s.body, -1, pybullet.JOINT_FIXED, [0, 0, 0],
+                                          pos, [0, 0, 0], orn, [0, 0, 0, 1])
+            self.p.changeConstraint(cid, maxForce=limit)
+            for other in self.states.values():
+                if other is not s and (other.static or other.name in self.fused):
+                    self.p.setCollisionFilterPair(s.body, other.body, -1, -1, 0)
+            self.fused[name] = cid
+
     def close(self) -> None:
         """Disconnect and remove the generated URDF files."""
         self.kin.close()
@@ -592,6 +622,8 @@ class Workcell:
 
     def begin_task(self, task: TaskSpec) -> None:
         self._readings = None
+        if self.running and self.task is not None and self.config["physics"].get("fuse_seated", False):
+            self._fuse(self.task.active)  # the last task's part, seated and released
         if self.config["physics"]["sleeping"] and self.running:
             self._sleep_resting()
         self.running = True
@@ -1006,15 +1038,23 @@ class Workcell:
             levels.append(z * float(grip.get("light_barrier_hysteresis", 0.0)))
         # each beam as a chain of short rays: Bullet's ray test misses a convex hull now and then
         # when a ray of a few centimetres crosses it (measured with the jaws open)
-        starts: list[list[float]] = []
-        ends: list[list[float]] = []
+        # The rays are cast group by group (a beam at a level), ending at the first group with a hit,
+        # and not at all when nothing but the arm has its bounding box in the box of every ray: a ray
+        # only meets a shape whose box it crosses (Bullet's broadphase, which getOverlappingObjects
+        # asks), so the reading is the one the whole batch gives (80-160 rays with open jaws, 0.4 ms)
+        corners = np.array([p + h for a, b in beams for p in (a, b) for h in levels])
+        overlapping = self.p.getOverlappingObjects(corners.min(axis=0).tolist(), corners.max(axis=0).tolist())
+        self._beam = False
+        if not any(body != self.arm for body, _ in overlapping or ()):
+            return self._beam
         for a, b in beams:
             n = max(1, int(math.ceil(float(np.linalg.norm(b - a)) / _RAY_PIECE)))
-            cuts = [a + (b - a) * (k / n) for k in range(n + 1)]
-            starts += [(cuts[k] + h).tolist() for h in levels for k in range(n)]
-            ends += [(cuts[k + 1] + h).tolist() for h in levels for k in range(n)]
-        hits = self.p.rayTestBatch(starts, ends)
-        self._beam = any(hit[0] not in (-1, self.arm) for hit in hits)
+            cuts = a + np.outer(np.arange(n + 1) / n, b - a)
+            for h in levels:
+                hits = self.p.rayTestBatch((cuts[:-1] + h).tolist(), (cuts[1:] + h).tolist())
+                if any(hit[0] not in (-1, self.arm) for hit in hits):
+                    self._beam = True
+                    return self._beam
         return self._beam
 
     # ------------------------------------------------------------------ gripper
