@@ -25,9 +25,19 @@ cost of bare ``stepSimulation`` with the same bodies, and profiles where the tim
   bodies' contacts (now), per control step;
 * ``profile`` — the functions with the largest own time (cProfile) in a second, profiled
   run of one task (``--profile-task``, default 2), in seconds; the profiler slows that run,
-  so its figures are shares, not speeds.
+  so its figures are shares, not speeds;
+* ``runs`` — the program run twice, with ``physics.fuse_seated`` off (``unfused``: every part
+  stays free and in contact with its neighbours) and on (``fused``: a part seated by a task is
+  fixed to the product once the next task begins, without collision with it); per run ``ok``,
+  tasks ok, the real-time factor, wall and CPU seconds, control step, physics step, overhead,
+  the worst part errors, the peak force and the physics per task. The top-level figures are
+  those of the run with the shipped ``sim/workcell.json`` setting (``fuse_seated``); the
+  ``--fuse on|off`` option runs one of the two only.
 
-    python bench/sim.py [--json] [--task N] [--profile-task N] [--out bench/sim.json]
+Wall times on the shared 2-core machine depend on the load: ``cpu_seconds`` (this process's
+CPU time during the run) and ``load_average`` stand beside them.
+
+    python bench/sim.py [--json] [--task N] [--profile-task N] [--fuse both|on|off] [--out bench/sim.json]
 """
 
 from __future__ import annotations
@@ -126,94 +136,138 @@ def _count_per_task(cell: Any, out: dict[str, dict[str, Any]]) -> None:
     cell._per_task_finish = finish
 
 
+def _config(fuse: bool) -> str:
+    """A copy of the shipped workcell description with ``physics.fuse_seated`` set to ``fuse`` (a file)."""
+    from highlap_mde.sim import load_config
+
+    config = load_config(None)
+    config["physics"]["fuse_seated"] = fuse
+    handle, name = tempfile.mkstemp(prefix="highlap-bench-workcell-", suffix=".json")
+    with os.fdopen(handle, "w", encoding="utf-8") as out:
+        json.dump(config, out)
+    return name
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--json", action="store_true", help="print one JSON document")
     parser.add_argument("--task", type=int, help="run task N alone instead of the whole program")
     parser.add_argument("--profile-task", type=int, default=2, help="the task run under the profiler")
     parser.add_argument("--bare-steps", type=int, default=2000, help="bare stepSimulation calls timed")
+    parser.add_argument("--fuse", choices=("both", "on", "off"), default="both",
+                        help="run the program with physics.fuse_seated off and on (both), or one of them")
     parser.add_argument("--out", default=str(Path(__file__).with_name("sim.json")), help="JSON file written")
     args = parser.parse_args(argv)
 
     from highlap_mde.commands import simulate as command
+    from highlap_mde.sim import load_config
     from highlap_mde.simreport import SimulationSettings, load_program, simulate
 
     program = load_program(PROGRAM)
+    shipped = bool(load_config(None)["physics"].get("fuse_seated", False))
+    load_start = [round(x, 2) for x in os.getloadavg()]
 
-    per_task: dict[str, dict[str, Any]] = {}
-
-    def run(task: int | None, profile: cProfile.Profile | None = None) -> tuple[Any, Any]:
+    def run(task: int | None, fuse: bool, per_task: dict[str, dict[str, Any]] | None,
+            profile: cProfile.Profile | None = None) -> tuple[Any, Any, float]:
         settings = SimulationSettings(task=task, plots=False, keyframes=False)
-        robot, scene = command.make_backend(PROGRAM, program, settings, None, None, False)
-        if profile is None:
+        config = _config(fuse)
+        try:
+            robot, scene = command.make_backend(PROGRAM, program, settings, None, config, False)
+        finally:
+            os.unlink(config)
+        if per_task is not None:
             _count_per_task(robot, per_task)
         with tempfile.TemporaryDirectory() as out:
             if profile is not None:
                 profile.enable()
+            cpu = time.process_time()
             result = simulate(program, robot, scene, Path(out), settings)
+            cpu = time.process_time() - cpu
             if profile is not None:
                 profile.disable()
-        return robot, result.document
+        return robot, result.document, cpu
 
-    profile = cProfile.Profile()
-    profiled, _ = run(args.profile_task, profile)
-    profiled.close()
-    robot, doc = run(args.task)
-    try:
-        cell: Any = robot
+    def figures(cell: Any, doc: Any, cpu: float, per_task: dict[str, dict[str, Any]]) -> dict[str, Any]:
         steps = sum(p["steps"] for t in doc["tasks"] for p in t["primitives"])
         control_ms = doc["wall_seconds"] / max(steps, 1) * 1000.0
-        p = cell.p
-        stats = cell.statistics()
         # the stepSimulation calls' own wall time per control step (not a share of Workcell.step's time:
         # the executor, the controller and the recorder run outside it)
-        physics_ms = stats["physics_time"] / max(steps, 1) * 1000.0
-        bare_ms = _bare(p, args.bare_steps) * cell.substeps
-        contacts = len(p.getContactPoints())
-        old_vs_new = _old_vs_new(cell, args.bare_steps)
+        physics_ms = cell.statistics()["physics_time"] / max(steps, 1) * 1000.0
         finish = getattr(cell, "_per_task_finish", None)
         if callable(finish):
             finish()
-    finally:
-        close = getattr(robot, "close", None)
-        if callable(close):
-            close()
-    record = {
-        "program": "cranfield", "task": args.task, "ok": doc["ok"], "failure": doc["failure"],
-        "tasks_ok": sum(1 for t in doc["tasks"] if t["ok"]), "tasks": len(program.tasks) if args.task is None else 1,
-        "sim_seconds": doc["sim_seconds"], "wall_seconds": doc["wall_seconds"],
-        "real_time_factor": doc["real_time_factor"], "control_steps": steps,
-        "control_step_ms": round(control_ms, 4), "physics_step_ms": round(physics_ms, 4),
-        "executor_overhead_pct": round((control_ms - physics_ms) / physics_ms * 100.0, 1) if physics_ms > 0 else None,
-        "bare_step_ms": round(bare_ms, 4),
-        "final_scene_overhead_pct": round((control_ms - bare_ms) / bare_ms * 100.0, 1) if bare_ms > 0 else None,
-        "old_vs_new": old_vs_new,
-        "per_task": [{"task": name, **{k: round(v, 4) if isinstance(v, float) else v for k, v in row.items()}}
-                     for name, row in per_task.items()],
-        "final_contacts": contacts, "peak_force": doc["peak_force"],
-        "worst_position_error_mm": max((q["position_error_mm"] for q in doc["parts"]), default=None),
-        "worst_angle_error_deg": max((q["angle_error_deg"] for q in doc["parts"]), default=None),
-        "profile_task": args.profile_task, "profile": _profile_rows(profile),
+        return {
+            "ok": doc["ok"], "failure": doc["failure"], "tasks_ok": sum(1 for t in doc["tasks"] if t["ok"]),
+            "sim_seconds": doc["sim_seconds"], "wall_seconds": doc["wall_seconds"], "cpu_seconds": round(cpu, 2),
+            "real_time_factor": doc["real_time_factor"], "control_steps": steps,
+            "control_step_ms": round(control_ms, 4), "physics_step_ms": round(physics_ms, 4),
+            "executor_overhead_pct": round((control_ms - physics_ms) / physics_ms * 100.0, 1) if physics_ms > 0 else None,
+            "peak_force": doc["peak_force"],
+            "worst_position_error_mm": max((q["position_error_mm"] for q in doc["parts"]), default=None),
+            "worst_angle_error_deg": max((q["angle_error_deg"] for q in doc["parts"]), default=None),
+            "per_task": [{"task": name, **{k: round(v, 4) if isinstance(v, float) else v for k, v in row.items()}}
+                         for name, row in per_task.items()],
+        }
+
+    profile = cProfile.Profile()
+    profiled, _, _ = run(args.profile_task, shipped, None, profile)
+    profiled.close()
+    settings = {"both": [shipped, not shipped], "on": [True], "off": [False]}[args.fuse]
+    runs: dict[str, dict[str, Any]] = {}
+    record: dict[str, Any] = {}
+    for fuse in settings:
+        per_task: dict[str, dict[str, Any]] = {}
+        robot, doc, cpu = run(args.task, fuse, per_task)
+        try:
+            cell: Any = robot
+            row = figures(cell, doc, cpu, per_task)
+            row["load_average"] = [round(x, 2) for x in os.getloadavg()]
+            runs["fused" if fuse else "unfused"] = row
+            if not record:  # the first run: the shipped setting (or the one --fuse names)
+                p = cell.p
+                bare_ms = _bare(p, args.bare_steps) * cell.substeps
+                record = {
+                    "program": "cranfield", "task": args.task, "fuse_seated": fuse,
+                    "tasks": len(program.tasks) if args.task is None else 1,
+                    **{k: v for k, v in row.items() if k not in ("per_task", "load_average")},
+                    "bare_step_ms": round(bare_ms, 4),
+                    "final_scene_overhead_pct": round((row["control_step_ms"] - bare_ms) / bare_ms * 100.0, 1)
+                    if bare_ms > 0 else None,
+                    "old_vs_new": _old_vs_new(cell, args.bare_steps),
+                    "per_task": row["per_task"], "final_contacts": len(p.getContactPoints()),
+                }
+        finally:
+            close = getattr(robot, "close", None)
+            if callable(close):
+                close()
+    record.update({
+        "runs": runs, "profile_task": args.profile_task, "profile": _profile_rows(profile),
         "machine": "shared 2-core machine (other jobs running)",
-        "load_average": [round(x, 2) for x in os.getloadavg()],
-    }
+        "load_average_start": load_start, "load_average": [round(x, 2) for x in os.getloadavg()],
+    })
     Path(args.out).write_text(json.dumps(record, indent=1) + "\n", encoding="utf-8")
     if args.json:
         print(json.dumps(record, indent=1))
     else:
-        print(f"cranfield: {record['tasks_ok']}/{record['tasks']} tasks ok, sim {record['sim_seconds']:.1f} s in "
-              f"{record['wall_seconds']:.1f} s: {record['real_time_factor']:.2f}x real time")
-        print(f"control step {control_ms:.3f} ms, its stepSimulation x{cell.substeps} {physics_ms:.3f} ms: "
-              f"executor+controller+backend overhead {record['executor_overhead_pct']} % "
-              f"({record['final_scene_overhead_pct']} % against bare steps in the final scene, {bare_ms:.3f} ms)")
-        print(f"old vs new, final scene: {old_vs_new}")
-        for row in record["per_task"]:
-            print(f"  {row['task']}: {row['control_steps']} control steps, stepSimulation "
-                  f"{row['physics_ms_per_step']:.3f} ms per control step, {row['mean_contacts']:.0f} contacts")
+        print(f"cranfield (fuse_seated {record['fuse_seated']}): {record['tasks_ok']}/{record['tasks']} tasks ok, "
+              f"sim {record['sim_seconds']:.1f} s in {record['wall_seconds']:.1f} s (CPU {record['cpu_seconds']:.1f} s): "
+              f"{record['real_time_factor']:.2f}x real time")
+        print(f"control step {record['control_step_ms']:.3f} ms, its stepSimulation x{cell.substeps} "
+              f"{record['physics_step_ms']:.3f} ms: executor+controller+backend overhead "
+              f"{record['executor_overhead_pct']} % ({record['final_scene_overhead_pct']} % against bare steps "
+              f"in the final scene, {record['bare_step_ms']:.3f} ms)")
+        print(f"old vs new, final scene: {record['old_vs_new']}")
+        for name, row in runs.items():
+            print(f"{name}: ok {row['ok']}, {row['tasks_ok']} tasks ok, {row['real_time_factor']:.2f}x real time "
+                  f"(wall {row['wall_seconds']:.1f} s, CPU {row['cpu_seconds']:.1f} s), physics "
+                  f"{row['physics_step_ms']:.3f} ms per control step, overhead {row['executor_overhead_pct']} %, "
+                  f"worst part {row['worst_position_error_mm']} mm / {row['worst_angle_error_deg']} deg")
+            for t in row["per_task"]:
+                print(f"  {t['task']}: {t['control_steps']} control steps, stepSimulation "
+                      f"{t['physics_ms_per_step']:.3f} ms per control step, {t['mean_contacts']:.0f} contacts")
         for row in record["profile"]:
             print(f"  {row['own_s']:8.3f} s own {row['cumulative_s']:8.3f} s cum {row['calls']:9d}  {row['function']}")
-    return 0 if doc["ok"] else 1
-
+    return 0 if all(r["ok"] for r in runs.values()) else 1
 
 if __name__ == "__main__":
     sys.exit(main())

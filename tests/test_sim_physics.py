@@ -7,6 +7,7 @@ printed (``pytest -s``) and the bench ``bench/sim_truth.py`` records them.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator
 
 import numpy as np
@@ -176,3 +177,36 @@ def test_parts_that_are_not_primitive_csg_load_as_convex_hulls(monkeypatch: pyte
     with Workcell(motor, tasks) as c:
         for s in c.states.values():
             assert len(c.p.getCollisionShapeData(s.body, -1)) == s.pieces, s.name
+
+
+def test_fused_seated_parts_keep_their_pose_and_leave_the_solver() -> None:
+    """``physics.fuse_seated`` (an option; bench/sim.py compares it with the unfused run): the
+    parts of the tasks done are fixed to the fixed component at the pose they rest in once the
+    start state has settled, without collision with it or with each other; nothing is reset, the
+    next task (RT_8, Sideplate2 onto the product) still succeeds, and its parts end within 1 mm
+    and 1 degree of their assembled poses."""
+    config = load_config(None)
+    config["physics"]["fuse_seated"] = True
+    client = ResetWatch()
+    k = 7
+    cell = Workcell(ASSEMBLY, TASKS, config, start_after=k, client=client)
+    try:
+        seated = {n for task in TASKS[:k] for n in task.active}
+        assert set(cell.fused) == seated
+        bodies = {cell.states[n].body for n in seated} | {s.body for s in cell.states.values() if s.static}
+        before = {n: cell.part_pose(n) for n in seated}
+        client.armed = True
+        report = run_program(cell, "cranfield", [TASKS[k]]).tasks[0]
+        print(report.status, report.message, cell.statistics())
+        assert report.status == Status.OK, report.message
+        assert client.resets == []
+        for c in cell.p.getContactPoints():
+            assert not (c[1] in bodies and c[2] in bodies), "fused parts touch each other in the solver"
+        for n in seated:
+            assert float(np.linalg.norm(cell.part_pose(n)[:3, 3] - before[n][:3, 3])) < 1e-4
+        for n in [*seated, *TASKS[k].active]:
+            d, a = cell.part_error(n)
+            assert d < 1e-3 and math.degrees(a) < 1.0, (n, d, a)
+        _checked(cell)
+    finally:
+        cell.close()
