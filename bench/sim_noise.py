@@ -21,8 +21,8 @@ failing task, primitive, status and condition.
 ``--jobs N`` runs N of the runs at a time, each in its own process (a pybullet
 client per process; default 1). The record is the same for any N, in seed order.
 
-    python bench/sim_noise.py [--seeds 20] [--noise 2,2] [--locate-noise 0.2] [--jobs 1] [--json]
-                              [--out bench/sim_noise.json]
+    python bench/sim_noise.py [--seeds 20] [--first-seed 0 | --seed-list 0,5,7] [--noise 2,2]
+                              [--locate-noise 0.2] [--jobs 1] [--json] [--out bench/sim_noise.json]
 """
 
 from __future__ import annotations
@@ -116,6 +116,10 @@ def _report(key: str, run: dict[str, Any], runs: dict[str, list[dict[str, Any]]]
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seeds", type=int, default=20, help="number of seeds (0, 1, ...)")
+    parser.add_argument("--first-seed", type=int, default=0,
+                        help="the first seed: the seeds run are FIRST, FIRST+1, ... (a shard of the 20)")
+    parser.add_argument("--seed-list", default="",
+                        help="comma-separated seeds to run instead (e.g. 0,5,7); --seeds is then their count")
     parser.add_argument("--noise", default="2,2", help="feeder noise MM,DEG (uniform bounds)")
     parser.add_argument("--locate-noise", type=float, default=0.2, help="camera position noise (mm, std dev)")
     parser.add_argument("--without-locate", action=argparse.BooleanOptionalAction, default=True,
@@ -130,6 +134,12 @@ def main(argv: list[str] | None = None) -> int:
     mm, deg = (float(v) for v in args.noise.split(","))
     if args.jobs < 1:
         parser.error("--jobs is at least 1")
+    try:
+        seeds = ([int(v) for v in args.seed_list.split(",")] if args.seed_list
+                 else list(range(args.first_seed, args.first_seed + args.seeds)))
+    except ValueError:
+        parser.error(f"--seed-list: {args.seed_list!r} is not a comma-separated list of integers")
+    args.seeds = len(seeds)
     bound = args.max_sim_seconds if args.max_sim_seconds > 0 else None
     runs: dict[str, list[dict[str, Any]]] = {"with_locate": [], "without_locate": []}
     started = time.perf_counter()
@@ -140,7 +150,8 @@ def main(argv: list[str] | None = None) -> int:
         for key in runs:
             runs[key].sort(key=lambda r: int(r["seed"]))
         return {
-            "seeds": args.seeds, "complete": complete, "max_sim_seconds": bound, "noise_mm": mm, "noise_deg": deg,
+            "seeds": args.seeds, "seed_list": seeds, "complete": complete, "max_sim_seconds": bound, "noise_mm": mm,
+            "noise_deg": deg,
             "locate_noise_mm": args.locate_noise,
             "succeeded": sum(1 for r in runs["with_locate"] if r["ok"]),
             "succeeded_without_locate": (sum(1 for r in runs["without_locate"] if r["ok"])
@@ -159,7 +170,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.without_locate:
             programs["without_locate"] = _paper_program(Path(work))
         # every seed with LocateObject first (the figure the bench is for), then the comparison
-        jobs = [(seed, key, program) for key, program in programs.items() for seed in range(args.seeds)]
+        jobs = [(seed, key, program) for key, program in programs.items() for seed in seeds]
         if args.jobs == 1:
             for seed, key, program in jobs:
                 ended(key, _run(program, seed, mm, deg, args.locate_noise, bound))

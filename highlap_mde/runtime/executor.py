@@ -17,7 +17,7 @@ from highlap_mde.runtime.conditions import Comparison, Condition
 from highlap_mde.runtime.geometry import TaskGeometry
 from highlap_mde.runtime.program import Primitive
 from highlap_mde.runtime.report import PrimitiveOutcome, Status
-from highlap_mde.runtime.robot import Robot
+from highlap_mde.runtime.robot import Readings, Robot
 from highlap_mde.runtime.sensors import Evaluation
 
 __all__ = ["PrimitiveRun", "execute_primitive"]
@@ -49,6 +49,7 @@ class PrimitiveRun:
         self.outcome = PrimitiveOutcome(primitive.label, primitive.action.kind, primitive.action.argument)
         self.started = 0.0
         self.limit = 0
+        self.previous: Readings | None = None  # the readings of the control step before
 
     def _end(self, status: Status, message: str) -> Status:
         self.outcome.status, self.outcome.message = status, message
@@ -59,6 +60,7 @@ class PrimitiveRun:
         run ends here, None when it runs on."""
         readings = self.robot.read()
         self.started = readings.time
+        self.previous = readings
         if self.p.start is not None:
             failing = self.p.start.first_failing(Evaluation(self.g, readings, self.started))
             if failing is not None:
@@ -75,7 +77,9 @@ class PrimitiveRun:
         out = self.outcome
         self.robot.step()
         out.steps += 1
-        ev = Evaluation(self.g, self.robot.read(), self.started)
+        readings = self.robot.read()
+        ev = Evaluation(self.g, readings, self.started, self.previous)
+        self.previous = readings
         out.sim_time = ev.elapsed()
         out.peak_force = max(out.peak_force, ev.force())
         fired = self.p.goal.fired(ev) if self.p.goal is not None else _DONE

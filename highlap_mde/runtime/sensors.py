@@ -75,12 +75,18 @@ class Evaluation:
     """Evaluates comparisons on one set of readings (the ``Evaluator`` of conditions).
 
     ``started`` is the time (s) the primitive started, for the timer ``S_St``.
+    ``previous`` are the readings of the control step before, when there was one in the
+    primitive: a force/torque comparison (``S_Ef``) then holds only when it holds on both
+    (the contact persists for two control steps; a one-step transient of the wrist sensor is
+    not a contact, docs/skill-primitives.md).
     """
 
-    def __init__(self, geometry: TaskGeometry, readings: Readings, started: float) -> None:
+    def __init__(self, geometry: TaskGeometry, readings: Readings, started: float,
+                 previous: Readings | None = None) -> None:
         self.g = geometry
         self.r = readings
         self.started = started
+        self.previous = previous
 
     # ---------------------------------------------------------------- values
     def _number(self, value: Any) -> float:
@@ -152,6 +158,12 @@ class Evaluation:
 
     # ---------------------------------------------------------------- compare
     def compare(self, term: Comparison) -> bool:
+        if term.sensor.kind == "Ef" and self.previous is not None:
+            before = Evaluation(self.g, self.previous, self.started)
+            return self._compare(term) and before._compare(term)
+        return self._compare(term)
+
+    def _compare(self, term: Comparison) -> bool:
         kind, prop, op = term.sensor.kind, term.sensor.property, term.op
         if kind == "Ip":
             return self._position(term, parse_position(prop))
