@@ -48,7 +48,7 @@ def test_editing_epsilon_in_the_skill_library_changes_exactly_the_epsilon_lines(
     generate(_program(tmp_path / "a", None), out, ["python_controller", "validation_tests"])
     before = {p.name: p.read_text() for p in (out / "cranfield").glob("*.py")}
     shipped = (data_dir("generators") / "skill_library.xmi").read_text(encoding="utf-8")
-    edited = shipped.replace('<parameters name="epsilon" value="2.0"', '<parameters name="epsilon" value="3.5"')
+    edited = shipped.replace('<parameters name="epsilon" value="3.0"', '<parameters name="epsilon" value="3.5"')
     assert edited != shipped
     (tmp_path / "lib.xmi").write_text(edited, encoding="utf-8")
     result = generate(_program(tmp_path / "b", tmp_path / "lib.xmi"), out, ["python_controller", "validation_tests"])
@@ -58,7 +58,7 @@ def test_editing_epsilon_in_the_skill_library_changes_exactly_the_epsilon_lines(
         changed = [d for d in difflib.unified_diff(old.splitlines(), new.splitlines(), lineterm="", n=0)
                    if d[:1] in "+-" and not d.startswith(("+++", "---"))]
         if name.startswith("t0"):
-            assert len(changed) == 2 and changed[0].startswith('-    "epsilon": 2.0,'), changed
+            assert len(changed) == 2 and changed[0].startswith('-    "epsilon": 3.0,'), changed
             assert changed[1].startswith('+    "epsilon": 3.5,'), changed
         else:
             assert changed == []

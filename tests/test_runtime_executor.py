@@ -362,13 +362,14 @@ def test_the_tcp_lateral_measure_is_the_search_offset_of_a_tilted_approach() -> 
     assert g.offset_of(tilted.position, at_tip=True) == pytest.approx(g.lateral(tilted.position))
 
 
-def test_a_force_condition_holds_only_when_the_contact_persists_two_control_steps() -> None:
+def test_a_force_condition_reads_the_mean_of_two_control_steps() -> None:
     """A one-step transient of the wrist sensor above epsilon does not end a guarded move
     (measured on the workcell: uneven pad forces on a held part read 2.4 N in free air for
-    one control step); a contact that persists ends it at its second step."""
+    one control step); a contact that persists ends it at its second step, and a contact
+    that rises at once to twice epsilon or more at its first."""
 
     class Spiking(KinematicRobot):
-        def __init__(self, spikes: set[int]) -> None:
+        def __init__(self, spikes: dict[int, float]) -> None:
             super().__init__(start=FRAMES["init"])
             self.spikes = spikes
             self.count = 0
@@ -379,12 +380,14 @@ def test_a_force_condition_holds_only_when_the_contact_persists_two_control_step
 
         def read(self):  # type: ignore[no-untyped-def]
             r = super().read()
-            return dataclasses.replace(r, force=(2.4, 0.0, 0.0)) if self.count in self.spikes else r
+            return dataclasses.replace(r, force=(self.spikes[self.count], 0.0, 0.0)) if self.count in self.spikes else r
 
     wait = Primitive("wait", Move("init", FRAMES["init"]), ("Ef", "St"),
                      goal=any_of(Ef("gripper") >= param("epsilon"), St("move") == "TimeOut"))
     task = TaskSpec("T", "PutDown", (wait,), frames=dict(FRAMES), parameters={"epsilon": 2.0, "timeout": 0.5})
-    out = run_task(Spiking({10, 20, 22}), task).outcomes[0]
+    out = run_task(Spiking({10: 2.4, 20: 3.9, 22: 2.4}), task).outcomes[0]
     assert (out.status, out.fired) == ("timeout", "S_St(move) = TimeOut")
-    out = run_task(Spiking({10, 30, 31, 32}), task).outcomes[0]
+    out = run_task(Spiking({10: 2.4, 30: 2.4, 31: 2.4, 32: 2.4}), task).outcomes[0]
     assert (out.status, out.fired, out.steps) == ("ok", "S_Ef(gripper) ≥ epsilon", 31)
+    out = run_task(Spiking({10: 2.4, 30: 40.0, 31: 80.0}), task).outcomes[0]
+    assert (out.status, out.fired, out.steps) == ("ok", "S_Ef(gripper) ≥ epsilon", 30)

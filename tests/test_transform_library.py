@@ -140,7 +140,7 @@ def test_parameters_are_documented_defaults(library):
                  "insertion_force", "screw_torque"):
         assert name in params, name
         assert params[name].description
-    assert params["epsilon"].value == 2.0 and params["epsilon"].unit == "N"
+    assert params["epsilon"].value == 3.0 and params["epsilon"].unit == "N"
     assert params["hole_topz"].value == 0.0
     assert params["entered_z"].value == -0.0006 and params["entered_z"].unit == "m"
 

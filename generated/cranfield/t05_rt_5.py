@@ -63,7 +63,10 @@ FRAMES["depart_hole_tilt"] = FRAMES["approach_hole"]
 TIP_FRAME = Frame(z=0.017)
 
 PARAMETERS = {
-    "epsilon": 2.0,  # N: contact force threshold: a measured force at least this large is a contact
+    # N: contact force threshold: a measured force at least this large is a contact; above the wrist sensor's
+    # error in free air with a held part (measured on the workcell under feeder noise: up to 2.4 N for a
+    # control step, 1.5-1.7 N for a second)
+    "epsilon": 3.0,
     "force_limit": 100.0,  # N: destroy threshold: the destroy sensor fires above this contact force
     "timeout": 30.0,  # s: time bound of every primitive (the timer fires TimeOut)
     "pose_tolerance": 0.001,  # m: a pose equals a frame when its position is within this distance

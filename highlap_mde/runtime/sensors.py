@@ -76,9 +76,8 @@ class Evaluation:
 
     ``started`` is the time (s) the primitive started, for the timer ``S_St``.
     ``previous`` are the readings of the control step before, when there was one in the
-    primitive: a force/torque comparison (``S_Ef``) then holds only when it holds on both
-    (the contact persists for two control steps; a one-step transient of the wrist sensor is
-    not a contact, docs/skill-primitives.md).
+    primitive: a force/torque property (``S_Ef``) then reads the mean of the two (a contact
+    persists, a one-step transient of the wrist sensor is halved, docs/skill-primitives.md).
     """
 
     def __init__(self, geometry: TaskGeometry, readings: Readings, started: float,
@@ -158,12 +157,6 @@ class Evaluation:
 
     # ---------------------------------------------------------------- compare
     def compare(self, term: Comparison) -> bool:
-        if term.sensor.kind == "Ef" and self.previous is not None:
-            before = Evaluation(self.g, self.previous, self.started)
-            return self._compare(term) and before._compare(term)
-        return self._compare(term)
-
-    def _compare(self, term: Comparison) -> bool:
         kind, prop, op = term.sensor.kind, term.sensor.property, term.op
         if kind == "Ip":
             return self._position(term, parse_position(prop))
@@ -207,15 +200,13 @@ class Evaluation:
         if kind == "Ig":
             return "on" if r.gripper_closed else "off"
         if kind == "Ef":
-            if prop == "torque":
-                return norm(r.torque)
-            if prop in ("gripper", "TCP"):
-                return self.force()
-            if prop in self.g.task.frames:
-                # the force along that frame's z axis (a face's outward normal), positive
-                # when the part presses on the face
-                n = self.g.task.frames[prop].rotate((0.0, 0.0, 1.0))
-                return sum(f * c for f, c in zip(r.force, n, strict=True))
+            value = self._wrench(prop, r)
+            if value is not None and self.previous is not None:
+                before = self._wrench(prop, self.previous)
+                if before is not None:
+                    return 0.5 * (value + before)
+            if value is not None:
+                return value
         if kind == "Ep" and prop == "peg":
             return "interrupt" if r.part_between_jaws else "no_peg"
         if kind == "St" and prop == "move":
@@ -225,6 +216,20 @@ class Evaluation:
         if kind == "Sf" and prop == "destroy":
             return "On" if self.destroy() else "Off"
         raise ConditionError(f"S_{kind}({prop}) {_VOCABULARY}")
+
+    def _wrench(self, prop: str, r: Readings) -> float | None:
+        """The force/torque property ``prop`` of ``S_Ef`` in the readings ``r`` (None when the
+        vocabulary has no such property)."""
+        if prop == "torque":
+            return norm(r.torque)
+        if prop in ("gripper", "TCP"):
+            return norm(r.force)
+        if prop in self.g.task.frames:
+            # the force along that frame's z axis (a face's outward normal), positive
+            # when the part presses on the face
+            n = self.g.task.frames[prop].rotate((0.0, 0.0, 1.0))
+            return sum(f * c for f, c in zip(r.force, n, strict=True))
+        return None
 
     def _position(self, term: Comparison, where: Position) -> bool:
         op, value = term.op, term.value
