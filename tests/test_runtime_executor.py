@@ -366,7 +366,8 @@ def test_a_force_condition_reads_the_mean_of_two_control_steps() -> None:
     """A one-step transient of the wrist sensor above epsilon does not end a guarded move
     (measured on the workcell: uneven pad forces on a held part read 2.4 N in free air for
     one control step); a contact that persists ends it at its second step, and a contact
-    that rises at once to twice epsilon or more at its first."""
+    that rises at once to twice epsilon or more at its first; a falling reading below epsilon
+    does not (a successor's start condition reads it alone)."""
 
     class Spiking(KinematicRobot):
         def __init__(self, spikes: dict[int, float]) -> None:
@@ -385,7 +386,7 @@ def test_a_force_condition_reads_the_mean_of_two_control_steps() -> None:
     wait = Primitive("wait", Move("init", FRAMES["init"]), ("Ef", "St"),
                      goal=any_of(Ef("gripper") >= param("epsilon"), St("move") == "TimeOut"))
     task = TaskSpec("T", "PutDown", (wait,), frames=dict(FRAMES), parameters={"epsilon": 2.0, "timeout": 0.5})
-    out = run_task(Spiking({10: 2.4, 20: 3.9, 22: 2.4}), task).outcomes[0]
+    out = run_task(Spiking({10: 2.4, 20: 3.9, 22: 2.4, 40: 3.9, 41: 1.5}), task).outcomes[0]
     assert (out.status, out.fired) == ("timeout", "S_St(move) = TimeOut")
     out = run_task(Spiking({10: 2.4, 30: 2.4, 31: 2.4, 32: 2.4}), task).outcomes[0]
     assert (out.status, out.fired, out.steps) == ("ok", "S_Ef(gripper) ≥ epsilon", 31)

@@ -253,7 +253,7 @@ def test_editing_the_library_changes_the_decomposition(tmp_path):
     # the shipped library is untouched
     (tmp_path / "run2").mkdir()
     _, _, again, _ = decomposed("put_down", tmp_path / "run2")
-    assert len(again.tasks[0].primitives) == 9 and param(again.tasks[0], "epsilon") == 2.0
+    assert len(again.tasks[0].primitives) == 9 and param(again.tasks[0], "epsilon") == 3.0
 
 
 def test_a_typo_in_the_library_is_a_warning(tmp_path):

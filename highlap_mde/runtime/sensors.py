@@ -77,7 +77,8 @@ class Evaluation:
     ``started`` is the time (s) the primitive started, for the timer ``S_St``.
     ``previous`` are the readings of the control step before, when there was one in the
     primitive: a force/torque property (``S_Ef``) then reads the mean of the two (a contact
-    persists, a one-step transient of the wrist sensor is halved, docs/skill-primitives.md).
+    persists, a one-step transient of the wrist sensor is halved, docs/skill-primitives.md),
+    and its comparison holds when it holds on that mean and on the reading now.
     """
 
     def __init__(self, geometry: TaskGeometry, readings: Readings, started: float,
@@ -157,6 +158,12 @@ class Evaluation:
 
     # ---------------------------------------------------------------- compare
     def compare(self, term: Comparison) -> bool:
+        if term.sensor.kind == "Ef" and self.previous is not None:
+            # the mean of the two steps, and the reading now as the successors' start conditions read it
+            return self._compare(term) and Evaluation(self.g, self.r, self.started)._compare(term)
+        return self._compare(term)
+
+    def _compare(self, term: Comparison) -> bool:
         kind, prop, op = term.sensor.kind, term.sensor.property, term.op
         if kind == "Ip":
             return self._position(term, parse_position(prop))
