@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import gc
 import sys
 import threading
 import time
@@ -85,8 +86,23 @@ def _names(node: Any) -> list[str]:
 
 
 def run(args: argparse.Namespace, log: Log) -> Outcome:
-    from highlap_mde.geometry.contacts import write_contacts
-    from highlap_mde.geometry.validation import has_errors, validate_in_child
+    # Python's cyclic garbage collector waits until the command ends: what it makes (the
+    # imported modules, the model, the planner's caches, the AND/OR graph and its
+    # documents) stays alive to the end, so its collections (about 240 on Cranfield,
+    # 0.1-0.15 s of CPU) would walk every object again and free nothing
+    paused = gc.isenabled()
+    if paused:
+        gc.disable()
+    try:
+        return _run(args, log)
+    finally:
+        if paused:
+            gc.enable()
+
+
+def _run(args: argparse.Namespace, log: Log) -> Outcome:
+    from highlap_mde.geometry.contacts import check_contacts, write_contacts
+    from highlap_mde.geometry.validation import checks_in_child, has_errors
     from highlap_mde.model.resource import ModelSet, write_atomic
     from highlap_mde.planning import PlanOptions, plan_with_result
     from highlap_mde.transform.report import plan_step_text
@@ -98,11 +114,16 @@ def run(args: argparse.Namespace, log: Log) -> Outcome:
     models = ModelSet()
     # the model's checks run in a child process while this one plans (where a child can
     # be forked); their errors come first, as if they had run before the planning, and
-    # before any file is written
-    pending, in_background = validate_in_child(model, models)
+    # before any file is written. The child also checks the derived contacts against the
+    # meshes (the planner's warnings), so that this process makes no meshes (nor imports
+    # trimesh) at all
+    pending, in_background = checks_in_child(model, models, contacts=True)
+    checked: list[Any] = []
 
     def valid() -> None:
-        diagnostics = pending()
+        if not checked:
+            checked.append(pending())
+        diagnostics = checked[0][0]
         if has_errors(diagnostics):
             errors = [d for d in diagnostics if d.severity == "error"]
             raise ValidationError(f"{model}: {len(errors)} error(s); nothing was written", str(model),
@@ -117,7 +138,7 @@ def run(args: argparse.Namespace, log: Log) -> Outcome:
     best_only = True if args.best_only else False if args.full else None
     progress = _ProgressLine() if not args.json and sys.stderr.isatty() else None
     options = PlanOptions(connectivity_only=args.connectivity_only, weights=weights or None, k_best=args.k_best,
-                          progress=progress, best_only=best_only)
+                          progress=progress, best_only=best_only, check_contacts=not in_background)
     try:
         try:
             assembly = models.load(model, expected="assembly.Assembly")
@@ -129,6 +150,11 @@ def run(args: argparse.Namespace, log: Log) -> Outcome:
         valid()  # an invalid model is reported as such, not by what planning it then met
         raise
     valid()
+    if in_background and not args.connectivity_only:
+        # the contact warnings the planner would have found: the child's, or (where it did
+        # not check them) found here
+        warnings = checked[0][1]
+        result.warnings = warnings if warnings is not None else check_contacts(result.contacts)
     seconds = time.perf_counter() - t0
     if not graph.plans:
         raise PlanningError(f"{model}: no feasible assembly plan: the AND/OR graph has {len(graph.nodes)} nodes "

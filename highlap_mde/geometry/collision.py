@@ -24,12 +24,14 @@ from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import fcl
 import numpy as np
-import trimesh
 from scipy.spatial import ConvexHull, HalfspaceIntersection
+
+if TYPE_CHECKING:
+    import trimesh
 
 __all__ = ["SweepChecker", "Piece", "shrink_convex", "SHRINK", "MARGIN"]
 

@@ -108,15 +108,13 @@ def _footprint(feature: Any, Mp: np.ndarray) -> np.ndarray | None:
     plane with its outward normal, in the coordinates of the frame ``Mp``; None when the
     solid cannot be meshed or has no such facet."""
     try:
-        from highlap_mde.geometry.csg import component_mesh
+        from highlap_mde.geometry.csg import component_facets
 
-        mesh = component_mesh(feature.eContainer())
+        tri, normals = component_facets(feature.eContainer())  # those of its mesh, without trimesh
     except Exception:
         return None
     Mf = _feature_world(feature)
     n, o = Mf[:3, 2] / np.linalg.norm(Mf[:3, 2]), Mf[:3, 3]
-    normals = np.asarray(mesh.face_normals)
-    tri = np.asarray(mesh.triangles)
     sel = (normals @ n > 1 - 1e-6) & np.all(np.abs((tri - o) @ n) < 1e-6, axis=1)
     if not sel.any():
         return None

@@ -56,10 +56,9 @@ is replaced by its hull (an overfill of at most 1 - MESH_CONVEXITY of that part)
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import trimesh
 from manifold3d import Manifold
 
 # the decomposition works on the builder's nodes and primitives: it is the other half
@@ -86,6 +85,9 @@ from highlap_mde.geometry.polygon import (
     perpendicular_basis,
     signed_area,
 )
+
+if TYPE_CHECKING:
+    import trimesh
 
 __all__ = ["MESH_CONVEXITY", "MESH_MAX_DEPTH", "convex_pieces", "convex_vertices", "solid_pieces"]
 

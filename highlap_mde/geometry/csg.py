@@ -14,6 +14,12 @@ documentation of ``Frame``, ``Box``, ``Cylinder``, ``Sphere``, ``MeshFile``).
 * :func:`cached` / :func:`world_cached` -- what else derives from a component's
   solid (its convex pieces, :mod:`highlap_mde.geometry.convex`), kept in the same
   cache.
+* :func:`component_centre`, :func:`component_facets` -- the centre of mass, the
+  triangles and their normals of the component's solid placed in the world, as trimesh
+  gives them for :func:`component_mesh`, without making the mesh.
+
+trimesh is imported when a mesh is made: the planner needs the solids, their convex
+pieces and centres of mass only, and pays for no trimesh (nor its scipy modules) then.
 
 Tessellation
 ------------
@@ -46,16 +52,18 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
-import trimesh
 from manifold3d import Manifold, Mesh64
 
 from highlap_mde._fork import note_native_threads
 from highlap_mde.errors import ModelError
 from highlap_mde.model.frames import rigidity_error, to_matrix
 from highlap_mde.model.resource import location
+
+if TYPE_CHECKING:
+    import trimesh
 
 __all__ = [
     "CHORD_TOLERANCE",
@@ -65,6 +73,8 @@ __all__ = [
     "solid_mesh",
     "solid_manifold",
     "component_mesh",
+    "component_centre",
+    "component_facets",
     "clear_cache",
     "cached",
     "world_cached",
@@ -97,10 +107,23 @@ def cylinder_segments(radius: float) -> int:
 
 def to_trimesh(m: Manifold) -> trimesh.Trimesh:
     """A manifold3d solid as a trimesh (double precision, vertices shared)."""
+    verts, faces = _arrays(m)
+    return _trimesh(verts, faces)
+
+
+def _arrays(m: Manifold) -> tuple[np.ndarray, np.ndarray]:
+    """The vertices (n, 3) and triangles (k, 3) of a manifold3d solid, as
+    :func:`to_trimesh` hands them to trimesh (double precision, own copies)."""
     mesh = m.to_mesh64()
     verts = np.asarray(mesh.vert_properties, dtype=float)[:, :3]
     faces = np.asarray(mesh.tri_verts, dtype=np.int64)
-    return trimesh.Trimesh(vertices=verts.copy(), faces=faces.copy(), process=False)
+    return verts.copy(), faces.copy()
+
+
+def _trimesh(vertices: np.ndarray, faces: np.ndarray) -> trimesh.Trimesh:
+    import trimesh  # imported when a mesh is made (see the module notes)
+
+    return trimesh.Trimesh(vertices=vertices, faces=faces, process=False)
 
 
 def _vertices(m: Manifold) -> np.ndarray:
@@ -270,6 +293,8 @@ def _mesh_file(solid: Any, base_dir: Path | None) -> Manifold:
     if not path.is_file():
         raise _fail(solid, f"the mesh file {path} does not exist; fix MeshFile.path (relative to the model file)")
     try:
+        import trimesh
+
         loaded = trimesh.load(str(path), force="mesh")
     except Exception as exc:  # trimesh raises many kinds for a bad file
         raise _fail(solid, f"cannot read the mesh file {path}: {exc}") from exc
@@ -317,11 +342,21 @@ def model_dir(obj: Any) -> Path | None:
 
 @dataclass
 class _Entry:
-    local: trimesh.Trimesh
+    # the solid's vertices (n, 3) and triangles (k, 3) in the base frame (see _arrays)
+    vertices: np.ndarray
+    faces: np.ndarray
     # name -> a value derived from the solid alone (base frame)
     derived: dict[str, Any] = field(default_factory=dict)
     # name -> (the base frame it was placed by, the value in the world)
     placed: dict[str, tuple[tuple[float, ...], Any]] = field(default_factory=dict)
+    _mesh: trimesh.Trimesh | None = None
+
+    @property
+    def local(self) -> trimesh.Trimesh:
+        """The solid as a trimesh in the base frame (made on first use: see the module notes)."""
+        if self._mesh is None:
+            self._mesh = _trimesh(self.vertices.copy(), self.faces.copy())
+        return self._mesh
 
 
 # keyed by the component object itself, weakly: an entry goes when its model does
@@ -349,8 +384,8 @@ def _entry(component: Any) -> _Entry:
         return entry
     if component.solid is None:
         raise _fail(component, f"component {component.name} has no solid; give it a CSG solid")
-    local = solid_mesh(component.solid, model_dir(component))
-    entry = _Entry(local)
+    vertices, faces = _arrays(solid_manifold(component.solid, model_dir(component)))
+    entry = _Entry(vertices, faces)
     _CACHE[component] = entry
     return entry
 
@@ -370,7 +405,7 @@ def _base_matrix(component: Any) -> np.ndarray:
 def _placed(mesh: trimesh.Trimesh, M: np.ndarray) -> trimesh.Trimesh:
     """A new mesh with the vertices of ``mesh`` mapped by the rigid transform ``M``."""
     verts = np.asarray(mesh.vertices) @ M[:3, :3].T + M[:3, 3]
-    return trimesh.Trimesh(vertices=verts, faces=np.asarray(mesh.faces).copy(), process=False)
+    return _trimesh(verts, np.asarray(mesh.faces).copy())
 
 
 def cached(component: Any, name: str, make: Callable[[], _T]) -> _T:
@@ -410,3 +445,93 @@ def component_mesh(component: Any, world: bool = True) -> trimesh.Trimesh:
     if not world:
         return local
     return world_cached(component, "mesh", lambda B: _placed(local, B))
+
+
+def component_centre(component: Any) -> np.ndarray:
+    """The centre of mass (m, world frame) of the component's solid placed by its base
+    frame: what ``component_mesh(component)`` gives as ``center_mass`` when it
+    ``is_volume``, else the centre of its bounding box -- the same values, bit for bit
+    (the same arithmetic as trimesh's), without making a trimesh. Cached with the mesh."""
+    entry = _entry(component)
+    return world_cached(component, "centre", lambda B: _centre(_world_vertices(component), entry.faces))
+
+
+def component_facets(component: Any) -> tuple[np.ndarray, np.ndarray]:
+    """The triangles (k, 3, 3) of the component's solid placed by its base frame and
+    their unit normals (k, 3; zero for a degenerate triangle): ``component_mesh(component)``'s
+    ``triangles`` and ``face_normals``, bit for bit, without making a trimesh. Cached with
+    the mesh and shared: do not modify them."""
+    entry = _entry(component)
+
+    def place(B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        triangles = _world_vertices(component)[entry.faces]
+        vectors = triangles[:, 1:, :] - triangles[:, :2, :]
+        crosses = np.cross(vectors[:, 0], vectors[:, 1])
+        # trimesh.util.unitize(crosses, check_valid=True), padded with zeros where invalid
+        norm = np.sqrt(np.dot(crosses * crosses, [1.0] * 3))
+        valid = norm > _TOL_ZERO
+        norm[valid] **= -1
+        unit = crosses * norm.reshape((-1, 1))
+        normals = unit[valid]
+        if not valid.all():
+            padded = np.zeros((len(triangles), 3), dtype=np.float64)
+            padded[valid] = normals
+            normals = padded
+        return triangles, normals
+
+    return world_cached(component, "facets", place)
+
+
+#: trimesh's zero of a vector's length (``trimesh.util.TOL_ZERO``)
+_TOL_ZERO = float(np.finfo(np.float64).resolution * 100)
+
+
+def _world_vertices(component: Any) -> np.ndarray:
+    """The vertices of the component's solid placed by its base frame, as
+    :func:`component_mesh` places them."""
+    entry = _entry(component)
+    return world_cached(component, "vertices", lambda B: entry.vertices @ B[:3, :3].T + B[:3, 3])
+
+
+def _centre(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """``mesh.center_mass if mesh.is_volume else mesh.bounds.mean(axis=0)`` of the trimesh
+    of ``vertices`` and ``faces``, computed as trimesh 4 does it (``triangles.mass_properties``:
+    the surface integrals about the centre of the bounding box of a sample of triangles;
+    ``is_volume``: watertight, consistently wound, a finite centre and a positive volume)."""
+    triangles = vertices.view(np.ndarray)[faces]
+    vectors = triangles[:, 1:, :] - triangles[:, :2, :]
+    crosses = np.cross(vectors[:, 0], vectors[:, 1])  # of the triangles before the offset
+    centre = None
+    volume = 0.0
+    if len(triangles):
+        sample = triangles[:: len(triangles) // 10 + 1].reshape((-1, 3))
+        offset = (sample.min(axis=0) + sample.max(axis=0)) / 2.0
+        t = triangles - offset
+        f1 = t[:, 0, :] + t[:, 1, :] + t[:, 2, :]
+        squares = t[:, 0, :] ** 2 + t[:, 1, :] ** 2
+        f2 = squares + t[:, 0, :] * t[:, 1, :] + t[:, 2, :] * f1
+        integral = np.zeros((4, len(f1)))
+        integral[0] = crosses[:, 0] * f1[:, 0]
+        integral[1:4] = (crosses * f2).T
+        integrated = integral.sum(axis=1) / np.array([6, 24, 24, 24], dtype=np.float64)
+        volume = integrated[0]
+        centre = integrated[1:4] / volume + offset
+    if centre is not None and _closed(faces) and np.isfinite(centre).all() and volume > 0.0:
+        return centre
+    used = np.zeros(len(vertices), dtype=bool)
+    used[faces] = True
+    in_mesh = vertices[used]
+    return np.array([in_mesh.min(axis=0), in_mesh.max(axis=0)]).mean(axis=0)
+
+
+def _closed(faces: np.ndarray) -> bool:
+    """trimesh's ``is_watertight and is_winding_consistent``: every edge is in exactly two
+    triangles, once in each direction."""
+    directed = faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2).astype(np.int64)
+    n = int(directed.max(initial=0)) + 1
+    codes = np.sort(directed[:, 0] * n + directed[:, 1])
+    if len(codes) == 0 or np.any(codes[1:] == codes[:-1]):
+        return False  # an edge twice in one direction (or no triangles)
+    undirected = np.sort(np.sort(directed, axis=1) @ np.array([n, 1], dtype=np.int64))
+    _, counts = np.unique(undirected, return_counts=True)
+    return bool(np.all(counts == 2))

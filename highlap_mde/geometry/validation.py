@@ -24,11 +24,9 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Callable
-from typing import Any
+from typing import Any, TypeAlias
 
 import numpy as np
-import trimesh
-from trimesh.triangles import closest_point
 
 from highlap_mde._fork import can_fork, in_child
 from highlap_mde.errors import Diagnostic, HighlapError
@@ -37,7 +35,7 @@ from highlap_mde.model import frames
 from highlap_mde.model.resource import ModelSet, location
 from highlap_mde.model.semantics import ANGLE_TOLERANCE, SURFACE_TOLERANCE, check_semantics, meshable
 
-__all__ = ["validate", "validate_in_child", "has_errors", "check_model", "check_on_solid"]
+__all__ = ["validate", "validate_in_child", "checks_in_child", "has_errors", "check_model", "check_on_solid"]
 
 
 def validate(path: str | os.PathLike[str], models: ModelSet | None = None) -> list[Diagnostic]:
@@ -57,15 +55,46 @@ def validate_in_child(path: str | os.PathLike[str], models: ModelSet) -> tuple[C
     (:func:`highlap_mde._fork.in_child`), else here and now. The model is loaded here,
     into ``models``, first. Returns the function that gives the diagnostics (waiting for
     the child) and whether a child computes them (if not, they are known already)."""
+    pending, in_background = checks_in_child(path, models)
+    return (lambda: pending()[0]), in_background
+
+
+#: what :func:`checks_in_child` finds: the diagnostics of :func:`check_model` and the
+#: warnings of the contact check (None when it was not run)
+Checks: TypeAlias = tuple[list[Diagnostic], list[Diagnostic] | None]
+
+
+def checks_in_child(path: str | os.PathLike[str], models: ModelSet,
+                    contacts: bool = False) -> tuple[Callable[[], Checks], bool]:
+    """:func:`validate_in_child`, and with ``contacts`` the child also compares the
+    assembly's derived contacts with the meshes
+    (:func:`~highlap_mde.geometry.contacts.check_contacts`, the planner's warnings), so
+    that the caller, which plans meanwhile, needs no meshes of its own. The function
+    returned gives (diagnostics, contact warnings); the warnings are None where no child
+    ran them (no child, a model with errors, or a check that failed: the caller then
+    checks the contacts itself, and meets the same failure)."""
     try:
         root = models.load(path)
     except HighlapError as exc:
         found = exc.as_diagnostics()
-        return (lambda: found), False
+        return (lambda: (found, None)), False
     if not can_fork():
         found = check_model(root)
-        return (lambda: found), False
-    return in_child(check_model, root), True
+        return (lambda: (found, None)), False
+    return in_child(_checks, root, contacts), True
+
+
+def _checks(root: Any, contacts: bool) -> Checks:
+    found = check_model(root)
+    if not contacts or has_errors(found) or root is None or root.eClass.name != "Assembly":
+        return found, None
+    from highlap_mde.geometry.contacts import assembly_contacts, check_contacts
+
+    try:
+        warnings = check_contacts(assembly_contacts(root))
+    except Exception:  # the planner derives the contacts too and reports what fails there
+        return found, None
+    return found, warnings
 
 
 def has_errors(diagnostics: list[Diagnostic]) -> bool:
@@ -99,6 +128,9 @@ def _surface_distances(mesh: Any, points: np.ndarray) -> np.ndarray:
     ``trimesh.tol.merge`` (1e-8) in *squared* distance it prefers the one whose normal
     faces the point, which near a millimetre-sized surface can be the farther by tens
     of micrometres (up to 0.1 mm at the surface)."""
+    import trimesh  # with the meshes (see highlap_mde.geometry.csg)
+    from trimesh.triangles import closest_point
+
     points = np.asarray(points, dtype=float).reshape(-1, 3)
     every = np.arange(len(mesh.faces))
     # a point always has the faces around its nearest vertex; all faces should that fail
@@ -114,6 +146,8 @@ def _surface_distances(mesh: Any, points: np.ndarray) -> np.ndarray:
 def _face_support(mesh: Any, M: np.ndarray) -> float:
     """Distance (m) from the face origin to the nearest facet of the solid that lies in the
     face's plane with the face's outward normal (inf when there is none)."""
+    from trimesh.triangles import closest_point
+
     origin, normal = M[:3, 3], M[:3, 2]
     normals = np.asarray(mesh.face_normals, dtype=float)
     tris = np.asarray(mesh.triangles, dtype=float)

@@ -30,7 +30,7 @@ from highlap_mde.errors import PlanningError
 from highlap_mde.geometry.collision import SweepChecker
 from highlap_mde.geometry.contacts import Contact, assembly_contacts, check_contacts
 from highlap_mde.geometry.convex import convex_vertices
-from highlap_mde.geometry.csg import component_mesh
+from highlap_mde.geometry.csg import component_centre
 from highlap_mde.model.resource import location
 from highlap_mde.planning import costs as cost_model
 from highlap_mde.planning.cutsets import Enumeration, enumerate_nodes
@@ -240,8 +240,7 @@ class _Context:
         self.checker = SweepChecker([convex_vertices(c) for c in self.components])
         bodies = []
         for c in self.components:
-            mesh = component_mesh(c)
-            com = mesh.center_mass if mesh.is_volume else mesh.bounds.mean(axis=0)
+            com = component_centre(c)  # the solid's centre of mass, as its mesh gives it
             bodies.append(Body(c.name, float(c.mass), (float(com[0]), float(com[1]), float(com[2]))))
         self._bodies = bodies
         self.timings["geometry"] += time.perf_counter() - t0
