@@ -221,22 +221,35 @@ class SweepChecker:
         overlap = np.all(mlo[:, None, :] <= ohi[None, :, :], axis=2) & np.all(olo[None, :, :] <= mhi[:, None, :], axis=2)
         verts_m, verts_o = self.raw[moving], self.raw[other]
         delta = self.shrink
+        # the facet planes of each piece that can stay between the two, once per piece
+        # (the pairs come by moving piece, each with several fixed ones)
+        moving_planes: dict[int, tuple[np.ndarray, np.ndarray] | None] = {}
+        other_planes: dict[int, tuple[np.ndarray, np.ndarray] | None] = {}
         for k, j in zip(*np.nonzero(overlap), strict=True):
             # exact, cheap tests first: a facet plane of either piece that stays between
             # them during the whole sweep (its normal does not turn toward the motion).
             # The moving piece is shrunk: inside its facet planes moved in by delta.
-            a, b = self.piece_planes(moving, int(k))
-            sel = a @ d <= 1e-12
-            if sel.any() and np.any((verts_o[j] @ a[sel].T).min(axis=0) + b[sel] + delta > 1e-12):
+            k, j = int(k), int(j)
+            if k in moving_planes:
+                mp = moving_planes[k]
+            else:
+                a, b = self.piece_planes(moving, k)
+                sel = a @ d <= 1e-12
+                mp = moving_planes[k] = (a[sel].T, b[sel]) if sel.any() else None
+            if mp is not None and np.any((verts_o[j] @ mp[0]).min(axis=0) + mp[1] + delta > 1e-12):
                 continue
-            a, b = self.piece_planes(other, int(j))
-            sel = a @ d >= -1e-12
-            if sel.any() and np.any((verts_m[k] @ a[sel].T).min(axis=0) + b[sel] > 1e-12):
+            if j in other_planes:
+                op = other_planes[j]
+            else:
+                a, b = self.piece_planes(other, j)
+                sel = a @ d >= -1e-12
+                op = other_planes[j] = (a[sel].T, b[sel]) if sel.any() else None
+            if op is not None and np.any((verts_m[k] @ op[0]).min(axis=0) + op[1] > 1e-12):
                 continue
-            if not len(self.shrunk(moving, int(k))):
+            if not len(self.shrunk(moving, k)):
                 continue  # nothing of this piece is more than the shrink inside it
             self.queries += 1
-            if _collide(self.swept_piece(moving, int(k), d).obj, self.fixed(other)[j].obj):
+            if _collide(self.swept_piece(moving, k, d).obj, self.fixed(other)[j].obj):
                 return True
         return False
 
