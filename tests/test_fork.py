@@ -136,3 +136,47 @@ def test_the_full_graph_with_half_its_stability_analyses_in_a_child(tmp_path: Pa
     assert in_child == analyses // 2 > 0 and in_child_again == 0
     assert (analyses, solves) == (analyses_again, solves_again)
     assert forked == again
+
+
+_COUNTING_FORKS = """
+import os, sys
+parent, forks = os.getpid(), []
+real_fork = os.fork
+def fork():
+    pid = real_fork()
+    if pid:
+        forks.append(pid)
+    return pid
+os.fork = fork
+from highlap_mde.cli import main
+status = main(sys.argv[1:])
+print(f"forks {len(forks)}", file=sys.stderr)
+sys.exit(status)
+"""
+
+
+@pytest.mark.parametrize("model", ["examples/cranfield/cranfield.assembly.xmi",
+                                   "tests/models/valid/blocks_on_plate.assembly.xmi"])
+def test_highlap_plan_writes_the_same_with_and_without_children(tmp_path: Path, model: str) -> None:
+    """``highlap plan`` as a user runs it, its checks and half of its stability analyses in
+    forked children (HIGHLAP_FORK=always) and all in one process (never): the same JSON
+    document (but for where and how long) and every output file byte for byte."""
+    runs = {}
+    for policy in ("always", "never"):
+        out = tmp_path / policy
+        proc = subprocess.run([sys.executable, "-c", _COUNTING_FORKS, "plan", "--json", str(REPO / model),
+                               "-o", str(out)], capture_output=True, text=True, timeout=300, cwd=tmp_path,
+                              env={**os.environ, "HIGHLAP_FORK": policy})
+        assert proc.returncode == 0, proc.stderr
+        forks = int(proc.stderr.rsplit("forks ", 1)[1].split()[0])
+        document = json.loads(proc.stdout)
+        for key in ("output", "seconds", "timings"):
+            document.pop(key)
+        files = {p.name: p.read_bytes() for p in sorted(out.iterdir())}
+        runs[policy] = (forks, document, files)
+    (forks_always, doc_always, files_always), (forks_never, doc_never, files_never) = runs["always"], runs["never"]
+    assert forks_always > 0 and forks_never == 0
+    assert doc_always == doc_never
+    assert files_always.keys() == files_never.keys() and len(files_always) >= 4
+    for name, data in files_always.items():
+        assert data == files_never[name], name
