@@ -28,6 +28,8 @@ client per process; default 1). The record is the same for any N, in seed order.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import json
 import os
 import sys
@@ -50,7 +52,10 @@ def _paper_program(work: Path) -> Path:
 
     library = write_library_without_locate(work / "paper_library.xmi")
     models = work / "models"
-    if main(["decompose", str(EXAMPLE), "-o", str(models), "--library", str(library), "--json"]) != 0:
+    # its JSON document is the decompose command's, not the bench's: kept off the bench's stdout
+    with contextlib.redirect_stdout(io.StringIO()):
+        status = main(["decompose", str(EXAMPLE), "-o", str(models), "--library", str(library), "--json"])
+    if status != 0:
         raise SystemExit("decompose with the paper's library failed")
     generate(models / "cranfield.tasks.xmi", work / "generated", ["python_controller"])
     return work / "generated" / "cranfield"
