@@ -62,6 +62,35 @@ def test_piece_counts_stay_small() -> None:
     assert sum(counts.values()) < 400  # the exact decomposition gives 664
 
 
+def test_ring_tiles_end_short_of_a_plates_faces_and_the_rest_stays_flush() -> None:
+    """With ``recess`` the tiles of every ring stop that far inside the plate's faces; the
+    boxes around the cells keep the faces, and the pieces still cover the solid (less the
+    recessed slivers)."""
+    recess = 2e-5
+    comp = PARTS["Sideplate1"]
+    flush, short = sim_pieces(comp, 16), sim_pieces(comp, 16, recess)
+    assert len(flush) == len(short)
+
+    def z_extent(p) -> tuple[float, float]:
+        corners = np.array([[x, y, z, 1.0] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * np.r_[p.size, 1.0]
+        z = (p.pose @ corners.T)[2]
+        return float(z.min()), float(z.max())
+
+    lo = min(z_extent(p)[0] for p in flush)
+    hi = max(z_extent(p)[1] for p in flush)
+    reaching = [p for p in short if abs(z_extent(p)[0] - lo) < 1e-9 and abs(z_extent(p)[1] - hi) < 1e-9]
+    recessed = [p for p in short if all(p is not q for q in reaching)]
+    assert len(recessed) == 5 * 16, "every tile of the five rings, and nothing else, ends short"
+    for p in recessed:
+        z0, z1 = z_extent(p)
+        assert abs(z0 - (lo + recess)) < 1e-9 and abs(z1 - (hi - recess)) < 1e-9
+    missing = (to_manifold(component_mesh(comp, world=False)) - _union(short)).volume() * 1e9
+    ring_area = sum(16 * (2 * r) ** 2 - math.pi * r * r for r in _hole_radii(comp))  # the cells' squares, mm^2 / 1e6
+    assert missing < ring_area * 1e6 * 2 * recess * 1e3 * 1.5 + 12.0
+    with pytest.raises(ValueError, match="recess"):
+        sim_pieces(comp, 16, 2e-3)
+
+
 @pytest.mark.parametrize("n", [8, 12, 16, 24])
 def test_ring_tiles_touch_the_hole_and_stay_in_their_cell(n: int) -> None:
     r, a = 0.0043, 0.0086

@@ -101,12 +101,15 @@ def _kind(solid: Any) -> str:
     return str(solid.eClass.name)
 
 
-def sim_pieces(component: Any, tiles: int = 16) -> list[Piece]:
+def sim_pieces(component: Any, tiles: int = 16, recess: float = 0.0) -> list[Piece]:
     """The simulator's collision pieces of ``component`` (base frame), ``tiles``
-    boxes per hole ring (a multiple of 4, at least 8)."""
+    boxes per hole ring (a multiple of 4, at least 8); a ring's tiles end ``recess``
+    metres short of a plate's face (see :func:`_plate`)."""
     if tiles < 8 or tiles % 4:
         raise ValueError(f"hole rings need a multiple of 4 tiles, at least 8 (got {tiles})")
-    pieces = _pieces(component.solid, np.eye(4), tiles)
+    if not 0.0 <= recess < 1e-3:
+        raise ValueError(f"a hole ring's recess must lie in [0, 1 mm) (got {recess})")
+    pieces = _pieces(component.solid, np.eye(4), tiles, recess)
     if pieces is None:
         return [Piece("mesh", (), np.eye(4), np.asarray(m.vertices, float), np.asarray(m.faces, int))
                 for m in convex_pieces(component, world=False)]
@@ -137,7 +140,7 @@ def shrunk_hull(vertices: np.ndarray, by: float) -> np.ndarray:
     return np.asarray(ConvexHull(points).points[ConvexHull(points).vertices], float)
 
 
-def _pieces(solid: Any, parent: np.ndarray, tiles: int) -> list[Piece] | None:
+def _pieces(solid: Any, parent: np.ndarray, tiles: int, recess: float = 0.0) -> list[Piece] | None:
     M = parent @ _solid_matrix(solid)
     kind = _kind(solid)
     if kind == "Box":
@@ -147,14 +150,14 @@ def _pieces(solid: Any, parent: np.ndarray, tiles: int) -> list[Piece] | None:
     if kind == "Union":
         out: list[Piece] = []
         for op in solid.operands:
-            sub = _pieces(op, M, tiles)
+            sub = _pieces(op, M, tiles, recess)
             if sub is None:
                 return None
             out.extend(sub)
         return out
     if kind == "Difference":
-        plate = _plate(solid, M, tiles)
-        return plate if plate is not None else _cut_union(solid, M, tiles)
+        plate = _plate(solid, M, tiles, recess)
+        return plate if plate is not None else _cut_union(solid, M, tiles, recess)
     return None
 
 
@@ -196,7 +199,7 @@ def _extent(kind: str, solid: Any, T: np.ndarray) -> tuple[np.ndarray, np.ndarra
     return pts.min(axis=0), pts.max(axis=0)
 
 
-def _cut_union(solid: Any, M: np.ndarray, tiles: int) -> list[Piece] | None:
+def _cut_union(solid: Any, M: np.ndarray, tiles: int, recess: float = 0.0) -> list[Piece] | None:
     """A Union of boxes and cylinders minus cylinders (a housing with a bored boss), cut
     operand by operand: a box with the cylinders through it is a plate (:func:`_plate`),
     a cylinder with coaxial ones is an annulus of box tiles (:func:`_annulus`), an operand
@@ -218,7 +221,7 @@ def _cut_union(solid: Any, M: np.ndarray, tiles: int) -> list[Piece] | None:
             if np.all(clo < hi - 1e-12) and np.all(chi > lo + 1e-12):
                 hitting.append((c, C))
         if not hitting:
-            out.extend(_pieces(_Placed(leaf, T), M, tiles) or [])
+            out.extend(_pieces(_Placed(leaf, T), M, tiles, recess) or [])
             continue
         if _kind(leaf) == "Box":
             # the plate in the leaf's frame: the cylinders' frames relative to it
@@ -297,8 +300,14 @@ class _Hole:
     hi: float
 
 
-def _plate(solid: Any, M: np.ndarray, tiles: int) -> list[Piece] | None:
-    """A box minus cylinders parallel to one of its axes, as boxes (None: not that shape)."""
+def _plate(solid: Any, M: np.ndarray, tiles: int, recess: float = 0.0) -> list[Piece] | None:
+    """A box minus cylinders parallel to one of its axes, as boxes (None: not that shape).
+
+    A layer of ring tiles that reaches one of the plate's two faces ends ``recess``
+    metres short of it: a flat face lying on the plate then touches the few large boxes
+    around the cells, not every tile of every ring (two tiled faces on each other make a
+    contact manifold per touching pair of boxes, hundreds of points), and the hole's rim
+    lies ``recess`` below the face."""
     ops = list(solid.operands)
     if not ops or _kind(ops[0]) != "Box" or any(_kind(c) != "Cylinder" for c in ops[1:]):
         return None
@@ -381,6 +390,11 @@ def _plate(solid: Any, M: np.ndarray, tiles: int) -> list[Piece] | None:
             if radius is None:
                 add_box(c[0], c[1], cw, a, a, sw)
                 continue
+            lo = w0 + recess if abs(w0 + hw) < 1e-12 else w0
+            hi = w1 - recess if abs(w1 - hw) < 1e-12 else w1
+            if hi - lo < 1e-6:  # a layer thinner than the recesses: keep it whole
+                lo, hi = w0, w1
+            cw, sw = (lo + hi) / 2, (hi - lo) / 2
             for (du, dv, su, sv, angle) in ring_tiles(radius, a, tiles):
                 add_box(c[0] + du, c[1] + dv, cw, su, sv, sw, angle)
     return out

@@ -298,7 +298,7 @@ class Workcell:
         levels = _stack_levels(self.assembly)
         palette = [(0.7, 0.7, 0.75, 1), (0.8, 0.5, 0.2, 1), (0.3, 0.5, 0.8, 1), (0.4, 0.7, 0.4, 1)]
         for i, comp in enumerate(self.assembly.components):
-            pieces = threaded_pieces(comp, sim_pieces(comp, int(phys["hole_tiles"])), self.threads)
+            pieces = threaded_pieces(comp, sim_pieces(comp, int(phys["hole_tiles"]), float(phys.get("face_recess", 0.0))), self.threads)
             mp = mass_properties(comp)
             meshes = []
             for k, piece in enumerate(pieces):
