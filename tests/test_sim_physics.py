@@ -166,7 +166,7 @@ def test_parts_that_are_not_primitive_csg_load_as_convex_hulls(monkeypatch: pyte
     from highlap_mde.sim import workcell as workcell_module
     from highlap_mde.sim.shapes import Piece
 
-    def hulls(component: object, tiles: int = 16) -> list[Piece]:
+    def hulls(component: object, tiles: int = 16, recess: float = 0.0) -> list[Piece]:
         return [Piece("mesh", (), np.eye(4), np.asarray(m.vertices, float), np.asarray(m.faces, int))
                 for m in convex_pieces(component, world=False)]
 

@@ -63,9 +63,9 @@ def test_piece_counts_stay_small() -> None:
 
 
 def test_ring_tiles_end_short_of_a_plates_faces_and_the_rest_stays_flush() -> None:
-    """With ``recess`` the tiles of every ring stop that far inside the plate's faces; the
-    boxes around the cells keep the faces, and the pieces still cover the solid (less the
-    recessed slivers)."""
+    """With ``recess`` the small tiles of every ring stop that far inside the plate's faces;
+    the ring's four strips and the boxes around the cells keep the faces, and the pieces
+    still cover the solid (less the recessed slivers)."""
     recess = 2e-5
     comp = PARTS["Sideplate1"]
     flush, short = sim_pieces(comp, 16), sim_pieces(comp, 16, recess)
@@ -80,7 +80,7 @@ def test_ring_tiles_end_short_of_a_plates_faces_and_the_rest_stays_flush() -> No
     hi = max(z_extent(p)[1] for p in flush)
     reaching = [p for p in short if abs(z_extent(p)[0] - lo) < 1e-9 and abs(z_extent(p)[1] - hi) < 1e-9]
     recessed = [p for p in short if all(p is not q for q in reaching)]
-    assert len(recessed) == 5 * 16, "every tile of the five rings, and nothing else, ends short"
+    assert len(recessed) == 5 * 12, "the twelve small tiles of each of the five rings, and nothing else, end short"
     for p in recessed:
         z0, z1 = z_extent(p)
         assert abs(z0 - (lo + recess)) < 1e-9 and abs(z1 - (hi - recess)) < 1e-9

@@ -103,7 +103,7 @@ def _kind(solid: Any) -> str:
 
 def sim_pieces(component: Any, tiles: int = 16, recess: float = 0.0) -> list[Piece]:
     """The simulator's collision pieces of ``component`` (base frame), ``tiles``
-    boxes per hole ring (a multiple of 4, at least 8); a ring's tiles end ``recess``
+    boxes per hole ring (a multiple of 4, at least 8); a ring's small tiles end ``recess``
     metres short of a plate's face (see :func:`_plate`)."""
     if tiles < 8 or tiles % 4:
         raise ValueError(f"hole rings need a multiple of 4 tiles, at least 8 (got {tiles})")
@@ -303,11 +303,12 @@ class _Hole:
 def _plate(solid: Any, M: np.ndarray, tiles: int, recess: float = 0.0) -> list[Piece] | None:
     """A box minus cylinders parallel to one of its axes, as boxes (None: not that shape).
 
-    A layer of ring tiles that reaches one of the plate's two faces ends ``recess``
-    metres short of it: a flat face lying on the plate then touches the few large boxes
-    around the cells, not every tile of every ring (two tiled faces on each other make a
-    contact manifold per touching pair of boxes, hundreds of points), and the hole's rim
-    lies ``recess`` below the face."""
+    In a layer of ring tiles that reaches one of the plate's two faces, the small tiles
+    between the ring's four strips and the hole's N-gon end ``recess`` metres short of
+    that face: a flat face lying on the plate then touches the few large boxes around the
+    cells and the strips, not every tile of every ring (two tiled faces on each other make
+    a contact manifold per touching pair of boxes, hundreds of points). The strips stay
+    flush so that a face pressed over a cell does not rock on its edge."""
     ops = list(solid.operands)
     if not ops or _kind(ops[0]) != "Box" or any(_kind(c) != "Cylinder" for c in ops[1:]):
         return None
@@ -394,9 +395,11 @@ def _plate(solid: Any, M: np.ndarray, tiles: int, recess: float = 0.0) -> list[P
             hi = w1 - recess if abs(w1 - hw) < 1e-12 else w1
             if hi - lo < 1e-6:  # a layer thinner than the recesses: keep it whole
                 lo, hi = w0, w1
-            cw, sw = (lo + hi) / 2, (hi - lo) / 2
-            for (du, dv, su, sv, angle) in ring_tiles(radius, a, tiles):
-                add_box(c[0] + du, c[1] + dv, cw, su, sv, sw, angle)
+            for k, (du, dv, su, sv, angle) in enumerate(ring_tiles(radius, a, tiles)):
+                if k < 4:  # the four strips carry the face around the hole: flush
+                    add_box(c[0] + du, c[1] + dv, (w0 + w1) / 2, su, sv, (w1 - w0) / 2, angle)
+                else:
+                    add_box(c[0] + du, c[1] + dv, (lo + hi) / 2, su, sv, (hi - lo) / 2, angle)
     return out
 
 
