@@ -187,6 +187,27 @@ def test_a_part_turned_about_its_axis_of_symmetry_is_compared_without_the_turn()
 MOTOR = load(data_dir("examples") / "motor" / "motor.assembly.xmi")
 
 
+def test_a_part_the_relations_leave_free_to_turn_has_that_axis() -> None:
+    """The motor's crank turns in its bore (a fits and an against face, nothing else): its
+    turn about the bore's axis is no error of its pose; a part held by fits on several axes,
+    the fixed component and a part with another kind of relation have no such axis."""
+    from highlap_mde.model.resource import ModelSet
+    from highlap_mde.sim.symmetry import free_axis
+
+    motor = {c.name: c for c in MOTOR.components}
+    point, axis = free_axis(motor["crank"], MOTOR)
+    assert np.allclose(point, 0.0) and np.allclose(np.abs(axis), [0, 0, 1])
+    assert free_axis(motor["case_right"], MOTOR) is None  # fixed
+    assert free_axis(PARTS["Sideplate2"], CRANFIELD) is None  # five pegs on five axes
+    assert free_axis(PARTS["SpacingPiece"], CRANFIELD) is None
+    assert free_axis(PARTS["Pendulum"], CRANFIELD) is not None  # it swings on the Axis
+    model = ModelSet().load(data_dir("examples") / "motor" / "motor.assembly.xmi")
+    crank = next(c for c in model.components if c.name == "crank")
+    ssr = next(s for r in model.relations if crank in (r.p, r.q) for s in r.ssrs if s.type.name == "against")
+    ssr.type = ssr.type.eEnum.getEEnumLiteral("aligned")
+    assert free_axis(crank, model) is None
+
+
 @pytest.mark.parametrize("name", ["case_right", "gear"])
 def test_a_bored_boss_and_a_bored_disc_are_box_tiles_with_the_hole_open(name: str) -> None:
     """The motor's housing (a Union of a plate, a boss and walls, minus the bore) and its

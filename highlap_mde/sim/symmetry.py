@@ -6,18 +6,26 @@ A part whose simulator pieces are all cylinders on one axis (a screw, a pin) loo
 the same turned about that axis: its turn about it is not an error of its pose (a
 screw driven home has turned many times). :func:`symmetric_axis` finds the axis and
 :func:`untwisted` removes the turn about it from a pose before it is compared.
+
+A part that the model's relations leave free to turn about one axis (its every spatial
+relation a ``fits`` on that axis or an ``against`` whose face normal lies along it: a
+crank in its bore, a pendulum on its axle) has no assembled turn about it either: the
+model does not say where it stops. :func:`free_axis` finds that axis, and its turn is
+removed the same way.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
+from highlap_mde.model.frames import to_matrix
 from highlap_mde.sim.shapes import Piece
 
-__all__ = ["axis_angle_matrix", "symmetric_axis", "untwisted"]
+__all__ = ["axis_angle_matrix", "free_axis", "symmetric_axis", "untwisted"]
 
 
 def symmetric_axis(pieces: Sequence[Piece]) -> tuple[np.ndarray, np.ndarray] | None:
@@ -32,6 +40,45 @@ def symmetric_axis(pieces: Sequence[Piece]) -> tuple[np.ndarray, np.ndarray] | N
         off = p.pose[:3, 3] - point
         if float(np.linalg.norm(off - (off @ axis) * axis)) > 1e-9:
             return None
+    return point, axis
+
+
+def free_axis(component: Any, assembly: Any, tol: float = 1e-6) -> tuple[np.ndarray, np.ndarray] | None:
+    """(point, unit axis) in ``component``'s base frame when the assembly's relations leave
+    it free to turn about one axis: it has at least one ``fits``, all its ``fits`` lie on
+    one line and all its ``against`` faces have their normal along it, and it has no other
+    kind of spatial relation (``aligned``, ``coplanar`` may fix the turn), and it is not the
+    fixed component; else None."""
+    if getattr(component, "fixed", False):
+        return None  # the fixed component is held on its fixture
+    lines: list[tuple[np.ndarray, np.ndarray]] = []
+    normals: list[np.ndarray] = []
+    for relation in assembly.relations:
+        if component not in (relation.p, relation.q):
+            continue
+        for ssr in relation.ssrs:
+            own = [f for f in (ssr.featureP, ssr.featureQ) if f is not None and f.eContainer() is component]
+            if not own:
+                continue
+            kind = ssr.type.name if ssr.type is not None else ""
+            for feature in own:
+                M = to_matrix(feature.frame) if feature.frame is not None else np.eye(4)
+                if kind == "fits":
+                    lines.append((M[:3, 3], M[:3, 2]))
+                elif kind == "against":
+                    normals.append(M[:3, 2])
+                else:
+                    return None
+    if not lines:
+        return None
+    point, axis = (np.asarray(v, float) for v in lines[0])
+    axis = axis / np.linalg.norm(axis)
+    for p, d in lines[1:]:
+        off = np.asarray(p, float) - point
+        if abs(abs(float(d @ axis)) - 1.0) > tol or float(np.linalg.norm(off - (off @ axis) * axis)) > tol:
+            return None
+    if any(abs(abs(float(n @ axis)) - 1.0) > tol for n in normals):
+        return None
     return point, axis
 
 

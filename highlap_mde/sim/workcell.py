@@ -41,7 +41,7 @@ from highlap_mde.runtime.program import TaskSpec
 from highlap_mde.runtime.robot import Readings
 from highlap_mde.sim.config import load_config
 from highlap_mde.sim.shapes import URDF_MESH_MARGIN, mass_properties, shrunk_hull, sim_pieces
-from highlap_mde.sim.symmetry import axis_angle_matrix, symmetric_axis, untwisted
+from highlap_mde.sim.symmetry import axis_angle_matrix, free_axis, symmetric_axis, untwisted
 from highlap_mde.sim.thread import Nut, threaded_pieces, threads
 from highlap_mde.sim.tools import DriverSpec, ScrewDriver, ToolChange
 from highlap_mde.sim.urdf import (
@@ -337,7 +337,7 @@ class Workcell:
                                   if phys["sleeping"] else pybullet.ACTIVATION_STATE_DISABLE_SLEEPING)
             self.states[comp.name] = PartState(comp.name, body, 0.0 if fixed else float(comp.mass), mp.com,
                                               assembled, start, fixed, len(pieces), nominal, inertial)
-            self._symmetry[comp.name] = symmetric_axis(pieces)
+            self._symmetry[comp.name] = symmetric_axis(pieces) or free_axis(comp, self.assembly)
         self._by_body = {s.body: s for s in self.states.values()}
 
     def _fed(self, pose: np.ndarray) -> np.ndarray:
@@ -557,7 +557,8 @@ class Workcell:
     def _compared_pose(self, name: str, reference: np.ndarray) -> np.ndarray:
         """The pose of part ``name`` as it is compared with ``reference``: a part symmetric
         about an axis (all its pieces cylinders on it, ``symmetry.py``) turned back about
-        it, as its turn there is not seen (a screw driven home)."""
+        it, as its turn there is not seen (a screw driven home), and so is a part that the
+        model's relations leave free to turn about an axis (a crank in its bore)."""
         M = self.part_pose(name)
         axis = self._symmetry.get(name)
         return M if axis is None else untwisted(M, reference, *axis)
