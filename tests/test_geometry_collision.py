@@ -121,3 +121,21 @@ def test_shrunk_piece_lies_inside_every_moved_facet_plane(thickness):
     s = shrink_convex(v, SHRINK)
     assert np.all(s @ eq[:, :3].T + eq[:, 3] + SHRINK <= 1e-12)
     assert (len(s) == 0) == (thickness < 2 * SHRINK)  # a sliver thinner than two shrinks vanishes
+
+
+def test_qhull_is_scipys_own_without_importing_scipy_spatial():
+    """The sweep tests' Qhull classes load without scipy.spatial's package, and are the very
+    classes that scipy.spatial then exports (the same compiled code, the same results)."""
+    import subprocess
+    import sys
+
+    code = ("import sys\n"
+            "from highlap_mde.geometry.qhull import classes\n"
+            "hull, halfspaces = classes()\n"
+            "assert 'scipy.spatial' not in sys.modules and 'scipy.linalg' not in sys.modules\n"
+            "import numpy as np\n"
+            "eq = hull(np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1.0]])).equations\n"
+            "import scipy.spatial\n"
+            "assert hull is scipy.spatial.ConvexHull and halfspaces is scipy.spatial.HalfspaceIntersection\n"
+            "assert eq.shape == (4, 4)\n")
+    subprocess.run([sys.executable, "-c", code], check=True)

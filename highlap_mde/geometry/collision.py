@@ -28,7 +28,8 @@ from typing import TYPE_CHECKING, Any
 
 import fcl
 import numpy as np
-from scipy.spatial import ConvexHull, HalfspaceIntersection
+
+from highlap_mde.geometry.qhull import classes as _qhull
 
 if TYPE_CHECKING:
     import trimesh
@@ -52,7 +53,7 @@ class Piece:
 
 
 def _fcl_convex(points: np.ndarray) -> Any:
-    hull = ConvexHull(points)
+    hull = _qhull()[0](points)
     used = np.unique(hull.simplices)
     remap = np.full(len(points), -1)
     remap[used] = np.arange(len(used))
@@ -100,6 +101,7 @@ def shrink_convex(vertices: np.ndarray, delta: float) -> np.ndarray:
     every facet. A piece with no point more than ``delta`` inside (thinner than
     ``2 delta``, or flat) vanishes: the result is empty."""
     pts = np.asarray(vertices, float)
+    ConvexHull, HalfspaceIntersection = _qhull()
     try:
         hull = ConvexHull(pts)
     except Exception:  # a flat piece has no volume to keep
@@ -285,7 +287,7 @@ class SweepChecker:
         out = self._planes.get((i, k))
         if out is None:
             try:
-                eq = ConvexHull(self.raw[i][k]).equations
+                eq = _qhull()[0](self.raw[i][k]).equations
                 out = (eq[:, :3], eq[:, 3])
             except Exception:  # a flat piece: no separating planes of its own
                 out = (np.zeros((0, 3)), np.zeros(0))
