@@ -9,8 +9,9 @@ count too: it waits for them). The command process's own CPU time, without the p
 it forks (``own_cpu_seconds``), is recorded too: where those run on another core it is
 the command's critical path, so it says what an idle machine would take when the load
 keeps the wall time from saying it. For it the command runs as
-``python -c "<run highlap_mde.cli.main, then write os.times()>" plan MODEL -o DIR``, the
-same code and arguments as ``-m highlap_mde.cli``. With ``--old TREE`` (a source tree of an earlier commit,
+``python -c "<run highlap_mde.cli.main(), then write os.times()>" plan MODEL -o DIR``, the
+same code and arguments as ``-m highlap_mde.cli`` (``main()`` reads them from ``sys.argv``
+and, being the program, may leave its objects to the exit). With ``--old TREE`` (a source tree of an earlier commit,
 e.g. ``git archive <commit> | tar -x -C TREE``) the old code runs too, alternating with
 the current one run by run, so both see the same machine load. Prints the best and the median of each, and writes
 one JSON document ``{"runs": [...], "summary": {...}}`` to ``--out``.
@@ -45,7 +46,7 @@ REPO = HERE.parent
 _TIMED = ("import json, os, sys\n"
           "from highlap_mde.cli import main\n"
           "try:\n"
-          "    code = main(sys.argv[1:])\n"
+          "    code = main()\n"
           "finally:\n"
           "    t = os.times()\n"
           "    with open(os.environ['HIGHLAP_BENCH_TIMES'], 'w') as f:\n"

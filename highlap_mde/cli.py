@@ -84,6 +84,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help(sys.stderr)
         return 2
     handler = _command(args.command)[3]
+    args.process_ends = argv is None  # the program itself (``highlap``, ``python -m highlap_mde.cli``)
     log = Log()
     try:
         outcome = handler(args, log)

@@ -89,7 +89,8 @@ def run(args: argparse.Namespace, log: Log) -> Outcome:
     # Python's cyclic garbage collector waits until the command ends: what it makes (the
     # imported modules, the model, the planner's caches, the AND/OR graph and its
     # documents) stays alive to the end, so its collections (about 240 on Cranfield,
-    # 0.1-0.15 s of CPU) would walk every object again and free nothing
+    # 0.1-0.15 s of CPU) would walk every object again and free nothing. Where the
+    # command is the whole program, the collector never walks them (see the end)
     paused = gc.isenabled()
     if paused:
         gc.disable()
@@ -97,6 +98,12 @@ def run(args: argparse.Namespace, log: Log) -> Outcome:
         return _run(args, log)
     finally:
         if paused:
+            if getattr(args, "process_ends", False):
+                # the process ends with the command: the first collection after the pause
+                # would walk everything made here, and the one at the exit everything
+                # again (together 0.1-0.15 s of CPU on Cranfield), to free some cycles
+                # that the exit frees anyway; frozen, the collector leaves them alone
+                gc.freeze()
             gc.enable()
 
 
