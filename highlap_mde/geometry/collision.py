@@ -29,7 +29,10 @@ from typing import TYPE_CHECKING, Any
 import fcl
 import numpy as np
 
-from highlap_mde.geometry.qhull import classes as _qhull
+from highlap_mde.geometry.qhull import classes
+
+#: scipy's Qhull, without the rest of scipy.spatial (see :mod:`highlap_mde.geometry.qhull`)
+ConvexHull, HalfspaceIntersection = classes()
 
 if TYPE_CHECKING:
     import trimesh
@@ -53,7 +56,7 @@ class Piece:
 
 
 def _fcl_convex(points: np.ndarray) -> Any:
-    hull = _qhull()[0](points)
+    hull = ConvexHull(points)
     used = np.unique(hull.simplices)
     remap = np.full(len(points), -1)
     remap[used] = np.arange(len(used))
@@ -101,7 +104,6 @@ def shrink_convex(vertices: np.ndarray, delta: float) -> np.ndarray:
     every facet. A piece with no point more than ``delta`` inside (thinner than
     ``2 delta``, or flat) vanishes: the result is empty."""
     pts = np.asarray(vertices, float)
-    ConvexHull, HalfspaceIntersection = _qhull()
     try:
         hull = ConvexHull(pts)
     except Exception:  # a flat piece has no volume to keep
@@ -287,7 +289,7 @@ class SweepChecker:
         out = self._planes.get((i, k))
         if out is None:
             try:
-                eq = _qhull()[0](self.raw[i][k]).equations
+                eq = ConvexHull(self.raw[i][k]).equations
                 out = (eq[:, :3], eq[:, 3])
             except Exception:  # a flat piece: no separating planes of its own
                 out = (np.zeros((0, 3)), np.zeros(0))

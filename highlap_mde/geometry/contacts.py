@@ -245,19 +245,15 @@ def assembly_contacts(assembly: Any) -> list[Contact]:
 
 
 def check_contacts(contacts: Iterable[Contact], tolerance: float = PROXIMITY_TOLERANCE) -> list[Diagnostic]:
-    """Warnings for derived contacts whose region is not on both parts' surfaces."""
-    import trimesh
+    """Warnings for derived contacts whose region is not on both parts' surfaces.
 
-    from highlap_mde.geometry.csg import component_mesh
+    The distances from each part's surface are those of trimesh's proximity query on its
+    mesh, computed from the placed triangles without making the mesh
+    (:func:`highlap_mde.geometry.proximity.surface_distances`)."""
+    from highlap_mde.geometry.csg import component_facets
+    from highlap_mde.geometry.proximity import surface_distances
 
     diags: list[Diagnostic] = []
-    cache: dict[int, trimesh.proximity.ProximityQuery] = {}
-
-    def query(component: Any) -> Any:
-        q = cache.get(id(component))
-        if q is None:
-            q = cache[id(component)] = trimesh.proximity.ProximityQuery(component_mesh(component))
-        return q
 
     checked = [c for c in contacts if c.derived and c.ssr is not None]
     # the distances of every checked point from each component's surface, one query per
@@ -272,7 +268,7 @@ def check_contacts(contacts: Iterable[Contact], tolerance: float = PROXIMITY_TOL
     distances: dict[tuple[int, int], float] = {}
     for key, ks in asked.items():
         ks = list(dict.fromkeys(ks))
-        found = query(owner[key]).on_surface(np.vstack([points[k] for k in ks]))[1]
+        found = surface_distances(*component_facets(owner[key]), np.vstack([points[k] for k in ks]))
         start = 0
         for k in ks:
             distances[(k, key)] = float(np.min(found[start:start + len(points[k])]))
