@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
 import pytest
 from runtime_tables import FRAMES, peg_in_hole
@@ -18,6 +19,7 @@ from highlap_mde.runtime import (
     Primitive,
     Robot,
     St,
+    TaskGeometry,
     TaskSpec,
     any_of,
     frame,
@@ -25,6 +27,9 @@ from highlap_mde.runtime import (
     run_program,
     run_task,
 )
+from highlap_mde.simreport.program import load_program
+
+ROOT = Path(__file__).resolve().parents[1]
 
 STRAIGHT = ["Transfer init to approach grasp", "Transfer approach grasp to grasp", "Close gripper",
             "Transfer grasp to depart grasp", "Transfer depart grasp to approach hole",
@@ -104,6 +109,58 @@ def test_timeout_is_a_failure_term_and_a_bound() -> None:
     task = dataclasses.replace(task, primitives=(silent,))
     out = run_task(KinematicRobot(start=FRAMES["init"]), task).outcomes[0]
     assert out.status == "timeout"
+
+
+def test_the_elapsed_time_ends_a_primitive_without_failure() -> None:
+    # S_St(elapsed) is the time since the primitive started (s): an ordering on it is a success
+    # term (Align pegs of the n-times insertion ends on it and the search follows), unlike TimeOut
+    wait = Primitive("wait", Move("init", FRAMES["init"]), ("Ip", "Ef", "St"),
+                     goal=any_of(Ef("gripper") >= param("epsilon"), St("elapsed") >= param("dwell")))
+    task = TaskSpec("T", "PutDown", (wait,), frames=dict(FRAMES), parameters={"timeout": 0.5, "dwell": 0.2})
+    report = run_task(KinematicRobot(start=FRAMES["init"]), task)
+    assert report.ok, report.message
+    out = report.outcomes[0]
+    assert (out.status, out.fired) == ("ok", "S_St(elapsed) ≥ dwell")
+    assert out.steps == 20
+
+
+def _n_times_task() -> TaskSpec:
+    """RT_9 of the generated Cranfield program (Peg-In-Hole 5-times) as the shipped library decomposes it."""
+    program = load_program(ROOT / "generated" / "cranfield")
+    task = next(t for t in program.tasks if t.name == "RT_9")
+    assert task.type == "PegInHoleN"
+    return task
+
+
+def test_n_times_insertion_aligns_without_search_when_the_pegs_stand_at_their_holes() -> None:
+    task = _n_times_task()
+    report = run_task(KinematicRobot(start=task.frames["init"]), task)
+    by = {o.label: o for o in report.outcomes}
+    assert report.ok, report.message
+    assert by["Align pegs"].fired == "S_Ip(peg_tip.z) < all_engaged_z"
+    assert "Transfer hole to depart hole (departing)" not in by
+
+
+def test_n_times_insertion_searches_when_the_pegs_have_not_entered() -> None:
+    # the holes lie 1.2 search steps off where the program expects them: Align pegs presses for
+    # align_time without the pegs entering, then the part departs, moves to the spiral's next
+    # position (one step along u) and the first contact and Align pegs find the holes there
+    task = _n_times_task()
+    g = TaskGeometry(task)
+    step = g.param("search_step")
+    robot = KinematicRobot(start=task.frames["init"], hole_offset=tuple(1.2 * step * c for c in g.u))
+    report = run_task(robot, task)
+    assert report.ok, report.message
+    labels = report.labels
+    i = labels.index("Align pegs")
+    assert labels[i:i + 6] == ["Align pegs", "Transfer hole to depart hole (departing)",
+                               "Transfer depart hole to approach hole-next (next_holeposition)",
+                               "Transfer approach hole to hole (first contact)", "Align pegs", "Inserting pegs"]
+    aligns = [o for o in report.outcomes if o.label == "Align pegs"]
+    assert aligns[0].fired == "S_St(elapsed) ≥ align_time"
+    assert aligns[0].sim_time == pytest.approx(g.param("align_time"), abs=2 * robot.dt)
+    assert aligns[1].fired == "S_Ip(peg_tip.z) < all_engaged_z"
+    assert labels[-3:] == ["Inserting pegs", "Open gripper", "Transfer to depart assembly"]
 
 
 def test_emergency_stops_the_primitive() -> None:

@@ -95,6 +95,11 @@ PARAMETERS = {
     "screw_torque": 0.5,  # N m: tightening torque: the screwing goal
     "grasp_depth": 0.01,  # m: how far the jaws reach below the top of the part (at most half its height)
     "guard_overtravel": 0.005,  # m: guarded moves target a frame this far beyond the expected contact
+    # s: how long Align pegs presses before the n-times search departs to the next hole position when the pegs
+    # have not all entered (rotating back from the tilt takes about 0.2 s, and pegs over their holes drop in
+    # within 0.1 s of it; pressed for longer, the plate's lateral compliance dragged pegs resting under it off
+    # their holes and tilted them: Cranfield seed 9 under feeder noise)
+    "align_time": 1.0,
     "clearance": 0.0003,  # m: hole radius minus shaft radius (the tightest fit of the task)
     "all_engaged_z": 0.0,  # m: tip height at which every peg of the task has entered its hole
 }

@@ -94,6 +94,11 @@ PARAMETERS = {
     "screw_torque": 0.5,  # N m: tightening torque: the screwing goal
     "grasp_depth": 0.01,  # m: how far the jaws reach below the top of the part (at most half its height)
     "guard_overtravel": 0.005,  # m: guarded moves target a frame this far beyond the expected contact
+    # s: how long Align pegs presses before the n-times search departs to the next hole position when the pegs
+    # have not all entered (rotating back from the tilt takes about 0.2 s, and pegs over their holes drop in
+    # within 0.1 s of it; pressed for longer, the plate's lateral compliance dragged pegs resting under it off
+    # their holes and tilted them: Cranfield seed 9 under feeder noise)
+    "align_time": 1.0,
     "clearance": 0.0003,  # m: hole radius minus shaft radius (the tightest fit of the task)
     "all_engaged_z": 0.0,  # m: tip height at which every peg of the task has entered its hole
 }
@@ -201,11 +206,12 @@ PRIMITIVES = (
     # 7. Transfer approach hole to hole (first contact)
     #    The tilted part moves down until its leading edge touches (first contact; the target lies
     #    guard_overtravel beyond the seat, assembly_guard, so that a part that enters without touching ends on
-    #    the seat); no spiral search: with n pegs the contact force does not tell which peg missed, so a
-    #    missed first contact is a timeout failure.
+    #    the seat). With n pegs the contact force does not tell which peg missed: the search follows Align
+    #    pegs, which tries the position. At 1 cm/s (half the single insertion's approach speed) the contact
+    #    force a guarded stop leaves is about half as large.
     Primitive(
         "Transfer approach hole to hole (first contact)",
-        Move("assembly_guard", FRAMES["assembly_guard"], speed=0.02),
+        Move("assembly_guard", FRAMES["assembly_guard"], speed=0.01),
         sensors=("Ip", "Ep", "Ig", "Ef", "St"),
         start=all_of(
             Ip("gripper") == frame("approach_hole_tilt"),
@@ -222,7 +228,10 @@ PRIMITIVES = (
     # 8. Align pegs
     #    Rotate back from the tilt to the untilted hole pose about the tip while pushing along the axis (tz
     #    force controlled with insertion_force) and complying laterally, until every peg has entered its hole
-    #    (all n engage together).
+    #    (all n engage together), for at most align_time. Then: inserting when every peg has entered, else the
+    #    spiral search as in Table II rows 7 and 8 (departing, hole next, first contact again at the next
+    #    position): the pegs of the passive parts stand where earlier tasks left them, up to about a clearance
+    #    off, and a plate pressed on them longer drags them over instead of finding the holes.
     Primitive(
         "Align pegs",
         HybridMove("hole", FRAMES["hole"], speed=0.02, wrench=(0.0, 0.0, 10.0, 0.0, 0.0, 0.0)),
@@ -235,13 +244,52 @@ PRIMITIVES = (
         goal=any_of(
             Ep("peg") == "no_peg",
             Ip("peg_tip.z") < param("all_engaged_z"),
-            St("move") == "TimeOut",
+            St("elapsed") >= param("align_time"),
         ),
         coc=TIP,
         coc_frame=TIP_FRAME,
         cf=ComplianceFrame(name="hole", frame=FRAMES["hole"], free=("tx", "ty", "tz")),
+        successors=("Inserting pegs", "Transfer hole to depart hole (departing)"),
     ),
-    # 9. Inserting pegs
+    # 9. Transfer hole to depart hole (departing)
+    #    As Table II row 7: the pegs did not all enter; rise back to the tilted approach height (depart_tilt),
+    #    off the pegs.
+    Primitive(
+        "Transfer hole to depart hole (departing)",
+        Move("depart_hole_tilt", FRAMES["depart_hole_tilt"]),
+        sensors=("Ep", "Ig", "Ef", "Ip"),
+        start=all_of(
+            Ep("peg") == "interrupt",
+            Ig("gripper") == "on",
+            Ef("gripper") >= param("epsilon"),
+            Ip("TCP.z") >= param("hole_topz"),
+        ),
+        goal=any_of(
+            Ep("peg") == "no_peg",
+            Ip("TCP.z") >= frame("depart_hole_tilt"),
+        ),
+    ),
+    # 10. Transfer depart hole to approach hole-next (next_holeposition)
+    #    As Table II row 8: the next position of the square spiral search (computed by the runtime, step
+    #    search_step) within searcharea_xy; then the first contact again. The whole part moves, so the offset
+    #    that finds one hole finds all n.
+    Primitive(
+        "Transfer depart hole to approach hole-next (next_holeposition)",
+        Move("hole_next"),
+        sensors=("Ep", "Ig", "Ip"),
+        start=all_of(
+            Ep("peg") == "interrupt",
+            Ig("gripper") == "on",
+            Ip("TCP.z") >= frame("approach_hole_tilt"),
+        ),
+        goal=any_of(
+            Ep("peg") == "no_peg",
+            Ip("TCP.xy") >= param("searcharea_xy"),
+            Ip("gripper") == frame("approach_hole_tilt_next"),
+        ),
+        successors=("Transfer approach hole to hole (first contact)",),
+    ),
+    # 11. Inserting pegs
     #    As Table II row 9, for all pegs at once: position controlled along the axis, compliant laterally and
     #    in tilt about the tip.
     Primitive(
@@ -262,7 +310,7 @@ PRIMITIVES = (
         coc_frame=TIP_FRAME,
         cf=ComplianceFrame(name="hole", frame=FRAMES["hole"], free=("tx", "ty", "rx", "ry")),
     ),
-    # 10. Open gripper
+    # 12. Open gripper
     #    As Table II row 10.
     Primitive(
         "Open gripper",
@@ -275,7 +323,7 @@ PRIMITIVES = (
         ),
         goal=Ig("gripper") == "off",
     ),
-    # 11. Transfer to depart assembly
+    # 13. Transfer to depart assembly
     #    As Table II row 11.
     Primitive(
         "Transfer to depart assembly",

@@ -287,7 +287,7 @@ def Ep(prop: str = "peg", sensor: str = "") -> SensorRef:  # noqa: N802
 
 
 def St(prop: str = "move", sensor: str = "") -> SensorRef:  # noqa: N802
-    """Timer of the primitive: ``TimeOk`` / ``TimeOut``."""
+    """Timer of the primitive: ``move`` is ``TimeOk`` / ``TimeOut``, ``elapsed`` the time since it started (s)."""
     return SensorRef("St", prop, sensor)
 
 

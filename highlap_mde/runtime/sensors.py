@@ -218,6 +218,8 @@ class Evaluation:
             return "interrupt" if r.part_between_jaws else "no_peg"
         if kind == "St" and prop == "move":
             return "TimeOut" if self.timed_out() else "TimeOk"
+        if kind == "St" and prop == "elapsed":
+            return self.elapsed()
         if kind == "Sa" and prop == "emergency":
             return "On" if r.emergency else "Off"
         if kind == "Sf" and prop == "destroy":

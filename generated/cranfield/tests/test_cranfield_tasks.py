@@ -176,7 +176,9 @@ SEARCHING = (
     "RT_4",
     "RT_5",
     "RT_6",
+    "RT_7",
     "RT_8",
+    "RT_9",
 )
 
 WORKCELL = json.loads((data_dir("sim") / "workcell.json").read_text(encoding="utf-8"))
