@@ -86,7 +86,7 @@ def test_paper_plan_over_the_shipped_example(tmp_path):
     decompose(program, diagnostics=diagnostics)
     assert diagnostics == []
     for task in program.tasks:
-        counts = {"PegInHole": 12, "PegInHoleN": 11, "PutDown": 9}  # Table II and Locate part
+        counts = {"PegInHole": 12, "PegInHoleN": 13, "PutDown": 9}  # Table II, Locate part, the n-times search
         assert len(task.primitives) == counts[task.type.name]
 
 
@@ -103,7 +103,7 @@ def test_planned_cranfield_gives_the_nine_tasks_of_section_v_b(planned):
     diagnostics: list = []
     decompose(planned, diagnostics=diagnostics)
     assert diagnostics == []
-    counts = {"PegInHole": 12, "PegInHoleN": 11, "PutDown": 9}  # Table II and Locate part
+    counts = {"PegInHole": 12, "PegInHoleN": 13, "PutDown": 9}  # Table II, Locate part, the n-times search
     assert [len(t.primitives) for t in planned.tasks] == [counts[t.type.name] for t in planned.tasks]
 
 

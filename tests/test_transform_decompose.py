@@ -107,7 +107,7 @@ def test_parameters_defaults_derived_and_overrides(tmp_path):
     assert len(names) == len(set(names))
 
 
-@pytest.mark.parametrize("fixture, count", [("blind_hole", 12), ("two_pegs", 11), ("screw", 12),
+@pytest.mark.parametrize("fixture, count", [("blind_hole", 12), ("two_pegs", 13), ("screw", 12),
                                             ("put_down", 9), ("corner", 11)])
 def test_every_type_decomposes(fixture, count, tmp_path):
     _, _, program, diagnostics = decomposed(fixture, tmp_path)

@@ -121,8 +121,13 @@ def test_one_template_per_task_type_and_the_sensors_of_section_v_c(library):
 def test_other_templates_have_their_designed_steps(library):
     labels = {t.taskType.name: [p.label for p in t.primitives] for t in library.templates}
     assert "Transfer approach place to place (guarded)" in labels["PutDown"]
-    assert labels["PegInHoleN"][6:9] == ["Transfer approach hole to hole (first contact)", "Align pegs",
-                                         "Inserting pegs"]
+    assert labels["PegInHoleN"][6:11] == ["Transfer approach hole to hole (first contact)", "Align pegs",
+                                          "Transfer hole to depart hole (departing)",
+                                          "Transfer depart hole to approach hole-next (next_holeposition)",
+                                          "Inserting pegs"]
+    align = {p.label: p for p in template_for(library, "PegInHoleN").primitives}["Align pegs"]
+    assert [s.label for s in align.successors] == ["Inserting pegs", "Transfer hole to depart hole (departing)"]
+    assert "S_St(elapsed) ≥ align_time" in render(align.goal)
     assert labels["Screwing"][0] == "Change to screw driver" and labels["Screwing"][-1] == "Change back to gripper"
     screwing = {p.label: p for p in template_for(library, "Screwing").primitives}["Screwing"]
     assert render(screwing.goal).startswith("S_Ef(torque) ≥ screw_torque")
